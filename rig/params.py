@@ -1,0 +1,275 @@
+"""Frozen, validated parameters of a creature and its motion.
+
+These are the ``creature`` and ``motion`` sections of a shot config. They live
+in ``rig`` (not ``render``) so that the rig can be built from plain values
+without knowing about YAML files or the command line: builders never read
+files, they take these objects.
+
+Every model forbids unknown keys; ``render.config`` turns validation errors
+into one-line messages with file, line and key path.
+"""
+
+from __future__ import annotations
+
+from enum import Enum
+from typing import Annotated, Literal, Optional, Union
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+__all__ = [
+    "Kind",
+    "CrossSection",
+    "Wave",
+    "SideRelation",
+    "Strict",
+    "Taper",
+    "NamingParams",
+    "CreatureParams",
+    "PathParams",
+    "GaitParams",
+    "MotionParams",
+    "LEG_JOINT_WORDS",
+]
+
+
+class Strict(BaseModel):
+    """Base of every config model: unknown keys are errors, values are frozen."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Kind(str, Enum):
+    MILLIPEDE = "millipede"
+    CENTIPEDE = "centipede"
+
+
+class CrossSection(str, Enum):
+    ROUND = "round"
+    FLAT = "flat"
+
+
+class Wave(str, Enum):
+    """Direction in which the swing wave travels along the body."""
+
+    DIRECT = "direct"  # tail to head (millipedes)
+    RETROGRADE = "retrograde"  # head to tail (centipedes)
+
+
+class SideRelation(str, Enum):
+    """Phase relation between the left and right leg of one pair."""
+
+    IN_PHASE = "in_phase"  # millipedes
+    ALTERNATING = "alternating"  # centipedes (half a cycle apart)
+
+
+# Anatomical words of the leg joints, proximal to distal (thesis figure 6).
+LEG_JOINT_WORDS = ("coxa", "trochanter", "femur", "tibia", "tarsus", "pretarsus")
+
+PositiveFloat = Annotated[float, Field(gt=0)]
+Fraction = Annotated[float, Field(ge=0, le=1)]
+Vec3 = tuple[float, float, float]
+
+
+class Taper(Strict):
+    """Width of the first and last trunk segment relative to the widest one."""
+
+    head: Fraction = 0.8
+    tail: Fraction = 0.45
+
+
+class NamingSides(Strict):
+    left: str = Field("L", min_length=1)
+    right: str = Field("R", min_length=1)
+    center: str = Field("C", min_length=1)
+
+
+class NamingTypes(Strict):
+    joint: str = Field("Jnt", min_length=1)
+    locator: str = Field("Loc", min_length=1)
+    control: str = Field("Ctrl", min_length=1)
+
+
+class NamingParts(Strict):
+    """Body-part words. Leg joints after the first are named ``leg`` + their word."""
+
+    root: str = Field("Root", min_length=1)
+    head: str = Field("Head", min_length=1)
+    head_end: str = Field("HeadEnd", min_length=1)
+    spine: str = Field("Spine", min_length=1)
+    end: str = Field("End", min_length=1)
+    leg: str = Field("Leg", min_length=1)
+    coxa: str = Field("Coxa", min_length=1)
+    trochanter: str = Field("Trochanter", min_length=1)
+    femur: str = Field("Femur", min_length=1)
+    tibia: str = Field("Tibia", min_length=1)
+    tarsus: str = Field("Tarsus", min_length=1)
+    pretarsus: str = Field("Pretarsus", min_length=1)
+    foot: str = Field("Foot", min_length=1)
+    antenna: str = Field("Antenna", min_length=1)
+    maxilla: str = Field("Maxilla", min_length=1)
+    poison_claw: str = Field("PoisonClaw", min_length=1)
+    rear_antenna: str = Field("RearAntenna", min_length=1)
+
+
+NAMING_FIELDS = ("type", "part", "index", "side", "creature")
+
+
+class NamingParams(Strict):
+    """Thesis 5.3: type + body part + segment index + side + creature name."""
+
+    template: str = "{type}_{part}{index}_{side}_{creature}"
+    sides: NamingSides = NamingSides()
+    types: NamingTypes = NamingTypes()
+    parts: NamingParts = NamingParts()
+
+    @field_validator("template")
+    @classmethod
+    def _known_fields(cls, template: str) -> str:
+        import string
+
+        try:
+            fields = [f for _, f, _, _ in string.Formatter().parse(template) if f is not None]
+        except ValueError as exc:
+            raise ValueError(f"malformed template ({exc})") from None
+        unknown = [f for f in fields if f not in NAMING_FIELDS]
+        if unknown:
+            raise ValueError(
+                f"unknown field {{{unknown[0]}}}; allowed fields: "
+                + ", ".join("{" + f + "}" for f in NAMING_FIELDS)
+            )
+        return template
+
+
+class CreatureParams(Strict):
+    """Anatomy of one creature. Defaults follow ``kind`` (see ``resolved``)."""
+
+    name: str = Field("Millipede", min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")
+    kind: Kind = Kind.MILLIPEDE
+    segments: int = Field(40, ge=15, le=400)
+    length: PositiveFloat = 0.12
+    width: Optional[PositiveFloat] = None
+    height: Optional[PositiveFloat] = None
+    ride_height: Optional[PositiveFloat] = None
+    leg_length: Optional[PositiveFloat] = None
+    head_length: Optional[PositiveFloat] = None
+    taper: Taper = Taper()
+    cross_section: Optional[CrossSection] = None
+    leg_joints: int = Field(4, ge=2, le=6)
+    antenna_segments: int = Field(6, ge=1, le=30)
+    maxilla_segments: int = Field(2, ge=1, le=6)
+    poison_claws: Optional[bool] = None
+    rear_antennae: Optional[bool] = None
+    rear_antenna_segments: int = Field(5, ge=1, le=30)
+    legs_per_segment: dict[Annotated[int, Field(ge=1)], Annotated[int, Field(ge=0, le=2)]] = {}
+    naming: NamingParams = NamingParams()
+    locators: dict[str, Vec3] = {}
+
+    @model_validator(mode="after")
+    def _override_segments_exist(self) -> "CreatureParams":
+        for seg in self.legs_per_segment:
+            if seg > self.segments:
+                raise ValueError(
+                    f"legs_per_segment names segment {seg}, but the creature has "
+                    f"segments 1..{self.segments}"
+                )
+        return self
+
+    # Kind-dependent defaults, resolved in one place.
+    @property
+    def is_centipede(self) -> bool:
+        return self.kind is Kind.CENTIPEDE
+
+    @property
+    def body_width(self) -> float:
+        return self.width or self.length * (0.09 if self.is_centipede else 0.075)
+
+    @property
+    def body_height(self) -> float:
+        if self.height:
+            return self.height
+        return self.body_width * (0.45 if self.is_centipede else 0.95)
+
+    @property
+    def body_ride_height(self) -> float:
+        """Height of the spine above the ground."""
+        if self.ride_height:
+            return self.ride_height
+        return self.body_height * (1.1 if self.is_centipede else 0.95)
+
+    @property
+    def body_leg_length(self) -> float:
+        """Length of a leg chain along its bones, attachment to foot tip."""
+        if self.leg_length:
+            return self.leg_length
+        return self.body_width * (1.9 if self.is_centipede else 1.25)
+
+    @property
+    def body_head_length(self) -> float:
+        if self.head_length:
+            return self.head_length
+        return self.length * 1.2 / (self.segments + 1.2)
+
+    @property
+    def body_cross_section(self) -> CrossSection:
+        if self.cross_section:
+            return self.cross_section
+        return CrossSection.FLAT if self.is_centipede else CrossSection.ROUND
+
+    @property
+    def has_poison_claws(self) -> bool:
+        return self.is_centipede if self.poison_claws is None else self.poison_claws
+
+    @property
+    def has_rear_antennae(self) -> bool:
+        return self.is_centipede if self.rear_antennae is None else self.rear_antennae
+
+
+Point = Union[tuple[float, float], tuple[float, float, float]]
+
+
+class PathParams(Strict):
+    """Ground path through which the head walks: ``[x, z]`` or ``[x, y, z]`` points."""
+
+    points: list[Point] = Field(
+        default_factory=lambda: [(0.0, 0.0), (0.0, 0.3)], min_length=2
+    )
+    closed: bool = False
+    start: float = Field(0.0, description="arc length (m) of the head at time 0")
+
+
+SpeedKeys = list[tuple[float, float]]
+
+
+class GaitParams(Strict):
+    """Leg wave. ``None`` means: default from the creature's kind."""
+
+    duty_factor: Optional[Annotated[float, Field(ge=0.3, le=0.85)]] = None
+    wave: Optional[Wave] = None
+    sides: Optional[SideRelation] = None
+    legs_per_wave: Optional[Annotated[float, Field(gt=1, le=400)]] = None
+    phi: Optional[Annotated[float, Field(gt=0)]] = None
+    stride: Optional[PositiveFloat] = None
+    step_height: Optional[PositiveFloat] = None
+
+    @model_validator(mode="after")
+    def _one_phase_spec(self) -> "GaitParams":
+        if self.legs_per_wave is not None and self.phi is not None:
+            raise ValueError("give either legs_per_wave or phi, not both")
+        return self
+
+
+class MotionParams(Strict):
+    path: PathParams = PathParams()
+    speed: Union[float, SpeedKeys] = 0.02
+    gait: GaitParams = GaitParams()
+
+    @field_validator("speed")
+    @classmethod
+    def _keys_sorted(cls, speed):
+        if isinstance(speed, list):
+            if not speed:
+                raise ValueError("speed keys must not be empty; give a number or [[time_s, speed], ...]")
+            times = [t for t, _ in speed]
+            if any(b <= a for a, b in zip(times, times[1:])):
+                raise ValueError(f"speed key times must increase strictly, got {times}")
+        return speed
