@@ -94,7 +94,6 @@ class NamingParts(Strict):
 
     root: str = Field("Root", min_length=1)
     head: str = Field("Head", min_length=1)
-    head_end: str = Field("HeadEnd", min_length=1)
     spine: str = Field("Spine", min_length=1)
     end: str = Field("End", min_length=1)
     leg: str = Field("Leg", min_length=1)

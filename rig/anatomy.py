@@ -1,0 +1,52 @@
+"""Body plan rules: legs per segment, leg joint words, proportions (thesis 2)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .params import CreatureParams, LEG_JOINT_WORDS
+
+__all__ = ["leg_pairs_per_segment", "leg_joint_words", "leg_pair_offsets"]
+
+# Which anatomical joints a leg keeps when it has fewer than six (thesis 5.2:
+# "the number of leg joints may be reduced to two").
+_LEG_WORDS_BY_COUNT = {
+    2: ("coxa", "femur"),
+    3: ("coxa", "femur", "tibia"),
+    4: ("coxa", "trochanter", "femur", "tibia"),
+    5: ("coxa", "trochanter", "femur", "tibia", "tarsus"),
+    6: LEG_JOINT_WORDS,
+}
+
+# Joints up to and including this word belong to the proximal part of the leg
+# (coxa swings, trochanter lifts); the ones after it bend down (thesis 2).
+PROXIMAL_WORDS = ("coxa", "trochanter")
+
+
+def leg_pairs_per_segment(creature: CreatureParams) -> np.ndarray:
+    """Leg pairs on each trunk segment, shape (N,), segment 1 first.
+
+    Centipede: one pair on every trunk segment. Millipede: none on the collum
+    (segment 1), one pair on segments 2-4, two pairs on every later segment.
+    ``creature.legs_per_segment`` overrides single segments.
+    """
+    n = creature.segments
+    if creature.is_centipede:
+        pairs = np.ones(n, dtype=int)
+    else:
+        pairs = np.full(n, 2, dtype=int)
+        pairs[0] = 0
+        pairs[1:4] = 1
+    for segment, count in creature.legs_per_segment.items():
+        pairs[segment - 1] = count
+    return pairs
+
+
+def leg_joint_words(creature: CreatureParams) -> tuple[str, ...]:
+    """Anatomical words of the joints of one leg, proximal first, shape (K,)."""
+    return _LEG_WORDS_BY_COUNT[creature.leg_joints]
+
+
+def leg_pair_offsets(pairs: int) -> tuple[float, ...]:
+    """Where along a segment (0 front, 1 back) each of its leg pairs sits."""
+    return {0: (), 1: (0.5,), 2: (0.3, 0.75)}[pairs]
