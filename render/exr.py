@@ -9,6 +9,8 @@ a half-written frame under a final name.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
@@ -180,19 +182,28 @@ def write_exr(
 
 
 def _open_exr(path: Path) -> OpenEXR.File:
-    """Open an EXR with separate channels, or raise :class:`ExrReadError`."""
+    """Open an EXR with separate channels, or raise :class:`ExrReadError`.
+
+    OpenEXR 3.5 reports unreadable pixel data by printing a warning to
+    ``sys.stdout`` (and dropping the part) rather than raising; the warning is
+    captured here, to keep callers' reports clean and to explain the failure.
+    ``sys.stdout`` is swapped for the duration of the read (process-wide).
+    """
     if not path.is_file():
         raise ExrReadError(path, "no such file")
     with open(path, "rb") as stream:
         if stream.read(4) != _EXR_MAGIC:
             raise ExrReadError(path, "not an OpenEXR file (bad magic number)")
+    printed = io.StringIO()
     try:
-        image = OpenEXR.File(str(path), separate_channels=True)
+        with contextlib.redirect_stdout(printed):
+            image = OpenEXR.File(str(path), separate_channels=True)
         parts = len(image.parts)
     except (RuntimeError, ValueError) as error:
         raise ExrReadError(path, f"corrupt or truncated ({error})") from error
+    warning = " ".join(printed.getvalue().split())
     if parts == 0:
-        raise ExrReadError(path, "corrupt or truncated (no readable pixel data)")
+        raise ExrReadError(path, f"corrupt or truncated ({warning or 'no readable pixel data'})")
     if parts > 1:
         raise ExrReadError(path, f"expected a single-part EXR, file has {parts} parts")
     return image

@@ -133,7 +133,7 @@ def test_failed_overwrite_keeps_the_previous_frame(tmp_path, frame, monkeypatch)
     np.testing.assert_array_equal(read_exr(path)["R"], frame["R"])
 
 
-def test_truncated_file_is_detected_at_every_length(tmp_path, frame):
+def test_truncated_file_is_detected_at_every_length(tmp_path, frame, capsys):
     path = tmp_path / "t.exr"
     write_exr(path, frame)
     data = path.read_bytes()
@@ -143,6 +143,15 @@ def test_truncated_file_is_detected_at_every_length(tmp_path, frame):
             read_exr(path)
         assert info.value.path == path
         assert not is_complete_exr(path, ["R"])
+    assert capsys.readouterr().out == ""  # the binding's printed warning is captured
+
+
+def test_truncated_pixel_data_reason_comes_from_the_binding(tmp_path, frame):
+    path = tmp_path / "t.exr"
+    write_exr(path, frame)
+    path.write_bytes(path.read_bytes()[:-1])
+    with pytest.raises(ExrReadError, match="corrupt or truncated .*scanline"):
+        read_exr(path)
 
 
 def test_missing_and_foreign_files_raise_clear_errors(tmp_path):
