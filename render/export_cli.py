@@ -1,0 +1,83 @@
+"""``rig-export config.yaml -o OUT``: the rest skeleton (.json) or the pose cache (.npz).
+
+The kind of export follows the extension of ``-o``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from rig.animate import animate
+from rig.binding import build_rig
+from rig.posecache import write_pose_cache
+from rig.skeleton import Rig
+
+from .cli_common import UsageError, add_common_args, cli_main
+from .config import load_shot, rig_errors_in
+from .defaults import DEFAULT_SCENE
+from .warn import one_line_warnings
+
+EXPORTERS = {".json": "rest skeleton", ".npz": "pose cache"}
+
+
+def rig_json(rig: Rig) -> dict:
+    """The rest skeleton as a JSON-ready dict, joints in hierarchy order."""
+    joints = []
+    for j, name in enumerate(rig.names):
+        parent = int(rig.parents[j])
+        joints.append({
+            "name": name,
+            "parent": rig.names[parent] if parent >= 0 else None,
+            "part": rig.parts[j].value,
+            "side": rig.sides[j].value,
+            "segment": int(rig.segments[j]) or None,
+            "rest_position": [float(x) for x in rig.rest_world[j, :3, 3]],
+            "foot": bool(j in set(rig.feet.tolist())),
+        })
+    return {"creature": rig.creature, "joints": joints}
+
+
+def _write_json(path: Path, payload: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        tmp.write_text(json.dumps(payload, indent=1) + "\n")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rig-export", description=__doc__.splitlines()[0])
+    p.add_argument("config", nargs="?", default=str(DEFAULT_SCENE), help="shot YAML (default: the built-in default shot)")
+    p.add_argument("-o", "--output", required=True, help="output file: .json (rest skeleton) or .npz (pose cache)")
+    return add_common_args(p)
+
+
+@cli_main
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    out = Path(args.output)
+    if out.suffix.lower() not in EXPORTERS:
+        allowed = ", ".join(f"{ext} ({what})" for ext, what in EXPORTERS.items())
+        raise UsageError(f"-o: unknown export type {out.suffix or '(none)'!r} for {str(out)!r}; allowed: {allowed}")
+    shot_file = load_shot(args.config)
+    shot = shot_file.shot
+    with rig_errors_in(shot_file), one_line_warnings():
+        rig = build_rig(shot.creature)
+        if out.suffix.lower() == ".json":
+            _write_json(out, rig_json(rig))
+            print(f"wrote {out}: {rig.n_joints} joints, {len(rig.legs)} legs")
+            return 0
+        pose = animate(rig, shot.creature, shot.motion, shot.render.fps, shot.render.frames)
+    write_pose_cache(out, rig, pose)
+    print(f"wrote {out}: {pose.n_frames} frames x {rig.n_joints} joints, {len(rig.legs)} legs")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,620 @@
+"""The path the creature walks: a centripetal Catmull-Rom spline by arc length.
+
+The spline (alpha = 0.5) passes exactly through every control point. Open ends
+take their tangents from phantom points reflected through the end points;
+closed paths wrap. Everything public is parametrised by arc length ``s`` in
+metres: an adaptive Gauss-Legendre table gives the arc length of the spline
+parameter, and each query is inverted by a Hermite guess and a Newton step.
+
+Beyond its ends an open path goes on as a straight line along its end
+tangent; a closed path wraps modulo its length.
+
+A control point at which the path reverses on the spot (turns by more than
+``CUSP_TURN_DEG``) is refused: the spline has a cusp there, with no tangent
+and so no body frame. A tight but smooth turn is allowed and reported by
+:meth:`GroundPath.min_turn_radius`; the caller decides whether the creature
+can take it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from rig.errors import RigInputError
+
+__all__ = ["GroundPath", "CUSP_TURN_DEG", "MAX_SLOPE_DEG"]
+
+POINTS_KEY = ("motion", "path", "points")
+
+CUSP_TURN_DEG = 179.0
+"""A turn at a control point sharper than this is a reversal on the spot."""
+
+MAX_SLOPE_DEG = 80.0
+"""Steepest slope of a 3-D path; steeper ones have no well-defined 'up'."""
+
+MERGE_TOLERANCE = 1e-9
+"""Consecutive points closer than this times the path's extent are merged."""
+
+
+
+def _gauss_legendre(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes and weights of the Gauss-Legendre rule on [0, 1], shape (order,) each."""
+    x, w = np.polynomial.legendre.leggauss(order)
+    return 0.5 * (x + 1.0), 0.5 * w
+
+
+_GAUSS_10 = _gauss_legendre(10)  # builds the table
+_GAUSS_NEWTON = _gauss_legendre(6)  # inside one table interval, per query
+_NEWTON_STEPS = 2
+_TABLE_START_PER_SPAN = 8
+_TABLE_TOLERANCE = 1e-15  # relative to the path length, per table interval
+_GUESS_TOLERANCE = 1e-9  # relative to a table interval's length
+_WALK_MIN_STEP = 1.0 / 8.0  # of the chord, while bracketing in chord_back
+_CHORD_TOLERANCE = 1e-14  # relative to the chord
+
+
+# ---------------------------------------------------------------- input
+
+
+def _ground_points(points) -> np.ndarray:
+    """Config points ``[x, z]`` (on the ground) or ``[x, y, z]`` as an array.
+
+    Parameters
+    ----------
+    points : sequence of sequences of 2 or 3 floats
+
+    Returns
+    -------
+    array, shape (N, 3)
+    """
+    rows = []
+    for i, p in enumerate(points):
+        if len(p) == 2:
+            rows.append((p[0], 0.0, p[1]))
+        elif len(p) == 3:
+            rows.append(tuple(p))
+        else:
+            raise RigInputError(POINTS_KEY + (i,), "expected [x, z] or [x, y, z]", p)
+    return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+def _distinct_points(points: np.ndarray, closed: bool) -> np.ndarray:
+    """Indices of the points kept once consecutive duplicates are merged.
+
+    Parameters
+    ----------
+    points : array, shape (N, 3)
+    closed : bool
+        Whether the last point also counts as a neighbour of the first.
+
+    Returns
+    -------
+    keep : array of int, shape (M,)
+    """
+    extent = np.ptp(points, axis=0).max() if len(points) else 0.0
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    keep = np.concatenate([[0], np.flatnonzero(steps > MERGE_TOLERANCE * extent) + 1])
+    if closed and len(keep) > 1:
+        closing = np.linalg.norm(points[keep[-1]] - points[keep[0]])
+        if closing <= MERGE_TOLERANCE * extent:
+            keep = keep[:-1]
+    return keep
+
+
+def _refuse_cusps(points: np.ndarray, index: np.ndarray, closed: bool) -> None:
+    """Raise where the path reverses on the spot at a control point.
+
+    Parameters
+    ----------
+    points : array, shape (M, 3)
+        Distinct control points.
+    index : array of int, shape (M,)
+        Their indices in the config.
+    closed : bool
+    """
+    ring = np.concatenate([points[-1:], points, points[:1]]) if closed else points
+    incoming = np.diff(ring, axis=0)[:-1]
+    outgoing = np.diff(ring, axis=0)[1:]
+    cos_turn = np.einsum("ij,ij->i", incoming, outgoing) / (
+        np.linalg.norm(incoming, axis=1) * np.linalg.norm(outgoing, axis=1)
+    )
+    cusps = np.flatnonzero(cos_turn < np.cos(np.radians(CUSP_TURN_DEG)))
+    if cusps.size:
+        i = cusps[0] if closed else cusps[0] + 1
+        turn = np.degrees(np.arccos(np.clip(cos_turn[cusps[0]], -1.0, 1.0)))
+        raise RigInputError(
+            POINTS_KEY + (int(index[i]),),
+            f"the path reverses on the spot here (turns {turn:.2f} deg, more than "
+            f"{CUSP_TURN_DEG:g}); a cusp has no heading: move this point or add one "
+            "beside it to make a turn",
+            tuple(points[i]),
+        )
+
+
+# ---------------------------------------------------------------- spline
+
+
+def _catmull_rom_coefficients(points: np.ndarray, closed: bool) -> np.ndarray:
+    """Power-basis coefficients of each span of the centripetal spline.
+
+    Parameters
+    ----------
+    points : array, shape (M, 3)
+        Distinct control points.
+    closed : bool
+
+    Returns
+    -------
+    coef : array, shape (S, 4, 3)
+        Span ``i`` is ``coef[i, 0] + coef[i, 1] u + coef[i, 2] u^2 + coef[i, 3] u^3``
+        for ``u`` in [0, 1], from control point ``i`` to ``i + 1`` (mod M if closed).
+    """
+    if closed:
+        ring = np.concatenate([points[-1:], points, points[:2]])
+    else:
+        ring = np.concatenate([2 * points[:1] - points[1:2], points, 2 * points[-1:] - points[-2:-1]])
+    p0, p1, p2, p3 = (ring[k : len(ring) - 3 + k] for k in range(4))
+    dt01, dt12, dt23 = (np.sqrt(np.linalg.norm(b - a, axis=1))[:, None] for a, b in ((p0, p1), (p1, p2), (p2, p3)))
+    m1 = dt12 * ((p1 - p0) / dt01 - (p2 - p0) / (dt01 + dt12) + (p2 - p1) / dt12)
+    m2 = dt12 * ((p2 - p1) / dt12 - (p3 - p1) / (dt12 + dt23) + (p3 - p2) / dt23)
+    return np.stack([p1, m1, 3 * (p2 - p1) - 2 * m1 - m2, 2 * (p1 - p2) + m1 + m2], axis=1)
+
+
+def _position(c: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Spline points. ``c`` shape (..., 4, 3) of the spans, ``u`` shape (...) -> (..., 3)."""
+    u = u[..., None]
+    return c[..., 0, :] + u * (c[..., 1, :] + u * (c[..., 2, :] + u * c[..., 3, :]))
+
+
+def _velocity(c: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Derivative by ``u``. ``c`` shape (..., 4, 3), ``u`` shape (...) -> (..., 3)."""
+    u = u[..., None]
+    return c[..., 1, :] + u * (2 * c[..., 2, :] + 3 * u * c[..., 3, :])
+
+
+def _acceleration(c: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Second derivative by ``u``. ``c`` shape (..., 4, 3), ``u`` shape (...) -> (..., 3)."""
+    return 2 * c[..., 2, :] + 6 * u[..., None] * c[..., 3, :]
+
+
+def _speed(c: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``|d point / du|``. ``c`` shape (..., 4, 3), ``u`` shape (...) -> (...)."""
+    v = _velocity(c, u)
+    return np.sqrt(np.einsum("...i,...i->...", v, v))
+
+
+def _arc_length(c: np.ndarray, u0: np.ndarray, u1: np.ndarray, rule=_GAUSS_10) -> np.ndarray:
+    """Arc length between ``u0`` and ``u1`` by a Gauss-Legendre rule.
+
+    Parameters
+    ----------
+    c : array, shape (n, 4, 3)
+        Coefficients of the span of each interval.
+    u0, u1 : arrays, shape (n,)
+    rule : (nodes, weights) on [0, 1]
+
+    Returns
+    -------
+    array, shape (n,)
+    """
+    nodes, weights = rule
+    u = u0[:, None] + (u1 - u0)[:, None] * nodes
+    return (u1 - u0) * (_speed(c[:, None], u) @ weights)
+
+
+def _curvature(c: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Curvature in 1/m. ``c`` shape (..., 4, 3), ``u`` shape (...) -> (...)."""
+    velocity = _velocity(c, u)
+    bend = np.cross(velocity, _acceleration(c, u))
+    return np.linalg.norm(bend, axis=-1) / np.linalg.norm(velocity, axis=-1) ** 3
+
+
+def _hermite_guess(u0, u1, h, v0, v1, x) -> np.ndarray:
+    """Cubic Hermite guess of the parameter at a fraction ``x`` of an interval's length.
+
+    Parameters
+    ----------
+    u0, u1 : arrays, shape (n,)
+        Parameters at the interval's ends.
+    h : array, shape (n,)
+        Arc length of the interval.
+    v0, v1 : arrays, shape (n,)
+        Speeds ``ds/du`` at its ends.
+    x : array, shape (n,)
+        Fractions of ``h`` in [0, 1].
+
+    Returns
+    -------
+    u : array, shape (n,)
+    """
+    cross = x * (1 - x) * ((1 - x) * h / v0 - x * h / v1)
+    return np.clip(u0 + x * x * (3 - 2 * x) * (u1 - u0) + cross, u0, u1)
+
+
+def _is_rough(c, u0, u1, tolerance: float) -> np.ndarray:
+    """Which intervals need halving before the table is exact.
+
+    An interval is rough when its Gauss-Legendre length differs from the sum
+    over its halves by more than ``tolerance`` (metres), or when the Hermite
+    guess at its middle misses by more than ``_GUESS_TOLERANCE`` of its length
+    (the Newton steps of the inversion would then not reach rounding).
+
+    Parameters
+    ----------
+    c : array, shape (n, 4, 3)
+    u0, u1 : arrays, shape (n,)
+
+    Returns
+    -------
+    array of bool, shape (n,)
+    """
+    mid = 0.5 * (u0 + u1)
+    whole = _arc_length(c, u0, u1)
+    halves = _arc_length(c, u0, mid) + _arc_length(c, mid, u1)
+    guess = _hermite_guess(u0, u1, halves, _speed(c, u0), _speed(c, u1), np.full_like(u0, 0.5))
+    miss = np.abs(_arc_length(c, u0, guess) - 0.5 * halves)
+    return (np.abs(whole - halves) > tolerance) | (miss > _GUESS_TOLERANCE * halves)
+
+
+def _arc_length_table(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Intervals of the spline parameter whose arc lengths are exact to rounding.
+
+    Starts with ``_TABLE_START_PER_SPAN`` intervals per span and halves every
+    rough one (see ``_is_rough``) until none is left.
+
+    Parameters
+    ----------
+    coef : array, shape (S, 4, 3)
+
+    Returns
+    -------
+    span, u0, u1 : arrays, shape (M,)
+        Intervals ``[u0, u1]`` of span ``span``, in path order.
+    s : array, shape (M + 1,)
+        Arc length at the start of each interval, and the total length last.
+    """
+    n = _TABLE_START_PER_SPAN
+    span = np.repeat(np.arange(len(coef)), n)
+    u0 = np.tile(np.arange(n) / n, len(coef))
+    u1 = u0 + 1.0 / n
+    tolerance = _TABLE_TOLERANCE * _arc_length(coef[span], u0, u1).sum()
+    done = []
+    for _ in range(40):
+        rough = _is_rough(coef[span], u0, u1, tolerance)
+        done.append((span[~rough], u0[~rough], u1[~rough]))
+        if not rough.any():
+            break
+        span, u0, u1 = span[rough], u0[rough], u1[rough]
+        mid = 0.5 * (u0 + u1)
+        span, u0, u1 = np.tile(span, 2), np.concatenate([u0, mid]), np.concatenate([mid, u1])
+    span, u0, u1 = (np.concatenate(column) for column in zip(*done))
+    order = np.lexsort((u0, span))
+    span, u0, u1 = span[order], u0[order], u1[order]
+    lengths = _arc_length(coef[span], u0, u1)
+    return span, u0, u1, np.concatenate([[0.0], np.cumsum(lengths)])
+
+
+# ---------------------------------------------------------------- path
+
+
+class GroundPath:
+    """A path by arc length through control points on (or above) the ground.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 3)
+        Control points ``[x, y, z]`` in metres, Y up. Consecutive duplicates
+        are merged.
+    closed : bool
+        Whether the path loops back from the last point to the first.
+
+    Raises
+    ------
+    RigInputError
+        Naming ``motion.path.points`` (and the point at fault): fewer than 2
+        distinct points (3 if closed), a non-finite coordinate, a reversal on
+        the spot (cusp), or a slope steeper than ``MAX_SLOPE_DEG``.
+    """
+
+    __slots__ = ("_points", "_closed", "_coef", "_span", "_u0", "_u1", "_s", "_v0", "_v1", "_knots")
+
+    def __init__(self, points, closed: bool = False):
+        points = np.asarray(points, dtype=float)
+        if points.ndim != 2 or points.shape[1] != 3:
+            raise RigInputError(POINTS_KEY, f"expected shape (N, 3), got {points.shape}")
+        bad = np.flatnonzero(~np.isfinite(points).all(axis=1))
+        if bad.size:
+            raise RigInputError(POINTS_KEY + (int(bad[0]),), "must be finite", tuple(points[bad[0]]))
+        index = _distinct_points(points, closed)
+        needed = 3 if closed else 2
+        if len(index) < needed:
+            kind = "a closed" if closed else "an open"
+            raise RigInputError(
+                POINTS_KEY,
+                f"{kind} path needs at least {needed} distinct points, got {len(index)}",
+            )
+        distinct = points[index]
+        _refuse_cusps(distinct, index, closed)
+        self._points = distinct
+        self._closed = bool(closed)
+        self._coef = _catmull_rom_coefficients(distinct, closed)
+        self._span, self._u0, self._u1, self._s = _arc_length_table(self._coef)
+        self._v0 = _speed(self._coef[self._span], self._u0)
+        self._v1 = _speed(self._coef[self._span], self._u1)
+        starts = np.searchsorted(self._span, np.arange(len(self._coef)))
+        self._knots = self._s[starts] if closed else np.append(self._s[starts], self.length)
+        self._refuse_steep_slopes(index)
+        for array in (self._points, self._coef, self._s, self._knots):
+            array.setflags(write=False)
+
+    @classmethod
+    def from_params(cls, params) -> "GroundPath":
+        """Path of a :class:`rig.params.PathParams` (``[x, z]`` points lie at y = 0)."""
+        return cls(_ground_points(params.points), params.closed)
+
+    def _refuse_steep_slopes(self, index: np.ndarray) -> None:
+        mid = 0.5 * (self._u0 + self._u1)
+        u = np.concatenate([self._u0, mid])
+        span = np.concatenate([self._span, self._span])
+        velocity = _velocity(self._coef[span], u)
+        rise = np.abs(velocity[:, 1]) / np.linalg.norm(velocity, axis=1)
+        steepest = np.argmax(rise)
+        if rise[steepest] > np.sin(np.radians(MAX_SLOPE_DEG)):
+            i = int(index[span[steepest]])
+            slope = np.degrees(np.arcsin(min(rise[steepest], 1.0)))
+            raise RigInputError(
+                POINTS_KEY + (i,),
+                f"the path after this point climbs at {slope:.1f} deg, steeper than "
+                f"{MAX_SLOPE_DEG:g}; the body has no 'up' there",
+            )
+
+    # ------------------------------------------------------------ properties
+
+    @property
+    def points(self) -> np.ndarray:
+        """Distinct control points, shape (M, 3)."""
+        return self._points
+
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    @property
+    def length(self) -> float:
+        """Arc length in metres (of one lap if closed)."""
+        return float(self._s[-1])
+
+    @property
+    def knots(self) -> np.ndarray:
+        """Arc length at each distinct control point, shape (M,)."""
+        return self._knots
+
+    # ------------------------------------------------------------ evaluation
+
+    def _parameter(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Span coefficients and local parameter at arc lengths ``s`` in [0, length].
+
+        A Hermite guess inside the table interval, then ``_NEWTON_STEPS``
+        Newton steps on the arc length from the interval's start.
+
+        Parameters
+        ----------
+        s : array, shape (n,)
+
+        Returns
+        -------
+        c : array, shape (n, 4, 3)
+            Coefficients of the span holding each ``s``.
+        u : array, shape (n,)
+        """
+        k = np.clip(np.searchsorted(self._s, s, side="right") - 1, 0, len(self._span) - 1)
+        c, u0, u1, s0 = self._coef[self._span[k]], self._u0[k], self._u1[k], self._s[k]
+        h = self._s[k + 1] - s0
+        u = _hermite_guess(u0, u1, h, self._v0[k], self._v1[k], (s - s0) / h)
+        for _ in range(_NEWTON_STEPS):
+            error = s0 + _arc_length(c, u0, u, _GAUSS_NEWTON) - s
+            u = np.clip(u - error / _speed(c, u), u0, u1)
+        return c, u
+
+    def _on_path(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Split ``s`` into a point on the path and a distance beyond its ends.
+
+        Returns ``(s_on, beyond)``, shape (n,) each: ``s_on`` in [0, length];
+        ``beyond`` is zero inside (and always on a closed path), negative
+        before the start and positive after the end.
+        """
+        if self._closed:
+            return np.mod(s, self.length), np.zeros_like(s)
+        s_on = np.clip(s, 0.0, self.length)
+        return s_on, s - s_on
+
+    def _point_and_tangent(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points and unit tangents, shape (n, 3) each, at flat ``s`` (n,)."""
+        s_on, beyond = self._on_path(s)
+        c, u = self._parameter(s_on)
+        velocity = _velocity(c, u)
+        tangent = velocity / np.linalg.norm(velocity, axis=1, keepdims=True)
+        return _position(c, u) + beyond[:, None] * tangent, tangent
+
+    def point(self, s) -> np.ndarray:
+        """Points at arc lengths ``s``.
+
+        Parameters
+        ----------
+        s : array_like, shape (...)
+            Arc length in metres; may lie beyond the ends (straight extension,
+            or wrap-around on a closed path).
+
+        Returns
+        -------
+        array, shape (..., 3)
+        """
+        s = np.asarray(s, dtype=float)
+        return self._point_and_tangent(s.ravel())[0].reshape(s.shape + (3,))
+
+    def tangent(self, s) -> np.ndarray:
+        """Unit tangents (direction of increasing ``s``), shape (...) -> (..., 3)."""
+        s = np.asarray(s, dtype=float)
+        s_on, _ = self._on_path(s.ravel())
+        velocity = _velocity(*self._parameter(s_on))
+        return (velocity / np.linalg.norm(velocity, axis=1, keepdims=True)).reshape(s.shape + (3,))
+
+    def frame(self, s) -> np.ndarray:
+        """Twist-free body frames along the path.
+
+        Parameters
+        ----------
+        s : array_like, shape (...)
+
+        Returns
+        -------
+        array, shape (..., 3, 3)
+            Columns ``(left, up, forward)``, right-handed: ``forward`` is the
+            tangent, ``up`` is world +Y made orthogonal to it, ``left = up x forward``.
+        """
+        forward = self.tangent(s)
+        up = np.array([0.0, 1.0, 0.0]) - forward[..., 1:2] * forward
+        up /= np.linalg.norm(up, axis=-1, keepdims=True)
+        return np.stack([np.cross(up, forward), up, forward], axis=-1)
+
+    def curvature(self, s) -> np.ndarray:
+        """Curvature ``|d tangent / ds|`` in 1/m, shape (...) -> (...); 0 beyond the ends."""
+        s = np.asarray(s, dtype=float)
+        s_on, beyond = self._on_path(s.ravel())
+        kappa = _curvature(*self._parameter(s_on))
+        return np.where(beyond == 0.0, kappa, 0.0).reshape(s.shape)
+
+    def min_turn_radius(self) -> float:
+        """Smallest radius of curvature of the path in metres (inf if straight).
+
+        Curvature is sampled at 8 points per table interval, then its largest
+        sample is refined by a bounded scalar search.
+        """
+        fractions = np.linspace(0.0, 1.0, 9)
+        u = self._u0[:, None] + (self._u1 - self._u0)[:, None] * fractions
+        c = self._coef[self._span][:, None]
+        kappa = _curvature(c, u)
+        k, j = np.unravel_index(np.argmax(kappa), kappa.shape)
+        step = (self._u1[k] - self._u0[k]) / 8
+        lo, hi = max(u[k, j] - step, self._u0[k]), min(u[k, j] + step, self._u1[k])
+        best = minimize_scalar(
+            lambda x: -_curvature(c[k], np.array([x]))[0],
+            bounds=(lo, hi), method="bounded", options={"xatol": 1e-12},
+        )
+        peak = max(kappa[k, j], -best.fun)
+        return float(1.0 / peak) if peak > 0 else np.inf
+
+    # ------------------------------------------------------------ chords
+
+    def chord_back(self, s, chord) -> np.ndarray:
+        """Arc length of the first point behind ``s`` at straight distance ``chord``.
+
+        Walking backwards from ``s``, returns the first ``s2 < s`` with
+        ``|point(s2) - point(s)| == chord`` (to about 1e-14 relative). This is
+        how a rigid bone of length ``chord`` lies on the path. The walk goes on
+        into the straight extension before an open path's start; on a closed
+        path ``s2`` may be below 0 (wrap it yourself if needed).
+
+        Parameters
+        ----------
+        s : array_like, shape (...)
+        chord : float or array_like, broadcastable with ``s``
+            Positive distances in metres.
+
+        Returns
+        -------
+        s2 : array, shape of ``s`` and ``chord`` broadcast
+
+        Raises
+        ------
+        ValueError
+            If a chord is not positive, or, on a closed path, no point of the
+            loop lies that far from ``point(s)``.
+        """
+        s, chord = np.broadcast_arrays(np.asarray(s, dtype=float), np.asarray(chord, dtype=float))
+        shape = s.shape
+        s, chord = s.ravel().copy(), chord.ravel().copy()
+        if not (chord > 0).all():
+            raise ValueError(f"chord_back: chords must be positive, got {chord[~(chord > 0)][0]}")
+        origin = self._point_and_tangent(s)[0]
+        below, above = self._bracket_back(s, chord, origin)
+        return (s - self._refine_back(s, chord, origin, below, above)).reshape(shape)
+
+    def _distance_back(self, s, sigma, origin):
+        """Distance from ``origin`` to ``point(s - sigma)`` and its derivative by sigma.
+
+        Parameters
+        ----------
+        s, sigma : arrays, shape (n,)
+        origin : array, shape (n, 3)
+
+        Returns
+        -------
+        distance, slope : arrays, shape (n,)
+        """
+        p, t = self._point_and_tangent(s - sigma)
+        offset = p - origin
+        distance = np.linalg.norm(offset, axis=1)
+        slope = -np.einsum("ij,ij->i", offset, t) / np.maximum(distance, 1e-300)
+        return distance, slope
+
+    def _bracket_back(self, s, chord, origin):
+        """Distances back from ``s`` that bracket the first chord crossing.
+
+        The distance to ``point(s - sigma)`` grows at most as fast as sigma,
+        so a step of ``chord - distance`` cannot jump over a crossing; the
+        step is at least ``_WALK_MIN_STEP * chord``.
+
+        Returns
+        -------
+        below, above : arrays, shape (n,)
+            ``distance(below) < chord <= distance(above)``.
+        """
+        below = np.zeros_like(s)
+        above = chord.copy()
+        todo = np.arange(len(s))
+        limit = self.length + chord if self._closed else np.inf
+        while todo.size:
+            distance, _ = self._distance_back(s[todo], above[todo], origin[todo])
+            short = distance < chord[todo]
+            todo = todo[short]
+            if not todo.size:
+                break
+            below[todo] = above[todo]
+            step = np.maximum(chord[todo] - distance[short], _WALK_MIN_STEP * chord[todo])
+            above[todo] += step
+            lapped = above[todo] > limit[todo] if self._closed else np.zeros(todo.size, bool)
+            if lapped.any():
+                i = todo[np.argmax(lapped)]
+                raise ValueError(
+                    f"chord_back: no point of the closed path lies {chord[i]} m from s = {s[i]}"
+                )
+        return below, above
+
+    def _refine_back(self, s, chord, origin, below, above):
+        """Root of ``distance(sigma) = chord`` in each bracket: Newton, kept inside by bisection.
+
+        Returns
+        -------
+        sigma : array, shape (n,)
+        """
+        sigma = above.copy()
+        todo = np.arange(len(s))
+        for _ in range(100):
+            distance, slope = self._distance_back(s[todo], sigma[todo], origin[todo])
+            excess = distance - chord[todo]
+            done = np.abs(excess) <= _CHORD_TOLERANCE * chord[todo]
+            long = excess > 0
+            above[todo[long]] = sigma[todo[long]]
+            below[todo[~long]] = sigma[todo[~long]]
+            lo, hi = below[todo], above[todo]
+            newton = sigma[todo] - excess / np.where(slope > 0, slope, np.nan)
+            inside = (newton > lo) & (newton < hi)
+            guess = np.where(inside, newton, 0.5 * (lo + hi))
+            stuck = (guess == lo) | (guess == hi)
+            sigma[todo[~done]] = guess[~done]
+            todo = todo[~(done | stuck)]
+            if not todo.size:
+                break
+        return sigma

@@ -1,0 +1,20 @@
+# The default shot: a millipede walking an S-curve (render-walk with no config renders this).
+creature:
+  name: Millipede
+  kind: millipede
+  segments: 40
+  leg_joints: 4
+  length: 0.12
+motion:
+  path: {points: [[0.0, 0.0], [0.05, 0.12], [-0.05, 0.26], [0.0, 0.4]], closed: false}
+  speed: 0.02
+  gait: {duty_factor: 0.7, wave: direct}
+camera: {mode: track}
+render:
+  resolution: [640, 360]
+  spp: 64
+  fps: 24
+  frames: [1, 48]
+output:
+  dir: out/millipede
+  name: millipede
