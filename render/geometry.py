@@ -1,0 +1,554 @@
+"""Procedural exoskeleton: one rigid, closed tube piece per bone, bound to its joint.
+
+Arthropod cuticle is hard everywhere but at the joints, where one tube is
+stitched into the next (thesis, section 2). So every bone of the binding rig
+gets one watertight piece that moves rigidly with its joint, and each piece
+reaches into its neighbour: a trunk segment's narrow front collar tucks under
+the rear rim of the segment before it, a leg piece's narrow distal end sits in
+the bulge at the base of the next one. No joint angle opens a gap and no
+vertex ever needs more than one joint.
+
+Meshes are built in the rest pose (world metres) and grouped by material:
+``body, head, legs, antennae, mouthparts, rear_antennae``. A frame is posed
+with ``pose_part(part, skin_matrices(rig, pose.world[f]))``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rig.params import CreatureParams, CrossSection
+from rig.skeleton import Part, Rig
+
+from .tubes import Profile, bone_frames, dome, loft, profile_from_keys, vertex_normals
+
+__all__ = [
+    "GROUP_OF_PART",
+    "PartMesh",
+    "CreatureMesh",
+    "build_creature_mesh",
+    "skin_matrices",
+    "pose_part",
+]
+
+GROUP_OF_PART = {
+    Part.SPINE: "body",
+    Part.HEAD: "head",
+    Part.LEG: "legs",
+    Part.ANTENNA: "antennae",
+    Part.MAXILLA: "mouthparts",
+    Part.POISON_CLAW: "mouthparts",
+    Part.REAR_ANTENNA: "rear_antennae",
+}
+
+# Vertices per ring at detail 1; ``detail`` multiplies them.
+_SIDES = {"body": 16, "head": 16, "legs": 6, "antennae": 6, "mouthparts": 6, "rear_antennae": 6}
+
+
+@dataclass(frozen=True)
+class PartMesh:
+    """Rest-pose triangle mesh of one material group, made of rigid pieces.
+
+    Attributes
+    ----------
+    name : str; material group
+    positions : array of float32, shape (V, 3); rest pose, world metres
+    normals : array of float32, shape (V, 3); unit, outward
+    faces : array of uint32, shape (T, 3); counter-clockwise seen from outside
+    vertex_joint : array of int32, shape (V,); joint each vertex is bound to
+    piece_joint : array of int32, shape (P,); joint (bone) of each piece
+    piece_offsets : array of int64, shape (P + 1,); piece ``k`` owns vertices
+        ``piece_offsets[k]:piece_offsets[k + 1]``
+    face_offsets : array of int64, shape (P + 1,); and these faces
+    """
+
+    name: str
+    positions: np.ndarray
+    normals: np.ndarray
+    faces: np.ndarray
+    vertex_joint: np.ndarray
+    piece_joint: np.ndarray
+    piece_offsets: np.ndarray
+    face_offsets: np.ndarray
+
+    @property
+    def n_pieces(self) -> int:
+        return len(self.piece_joint)
+
+    @property
+    def n_triangles(self) -> int:
+        return len(self.faces)
+
+    @property
+    def piece_id(self) -> np.ndarray:
+        """Piece of each vertex, shape (V,)."""
+        return np.repeat(np.arange(self.n_pieces), np.diff(self.piece_offsets))
+
+    def piece(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Vertices (n, 3) and faces (t, 3), indexing those vertices, of piece ``k``."""
+        v0, v1 = self.piece_offsets[k], self.piece_offsets[k + 1]
+        f0, f1 = self.face_offsets[k], self.face_offsets[k + 1]
+        return self.positions[v0:v1], self.faces[f0:f1].astype(np.int64) - v0
+
+
+@dataclass(frozen=True)
+class CreatureMesh:
+    """All material groups of one creature; ``parts`` holds only those present."""
+
+    parts: dict[str, PartMesh]
+
+    @property
+    def n_triangles(self) -> int:
+        return sum(p.n_triangles for p in self.parts.values())
+
+    @property
+    def n_vertices(self) -> int:
+        return sum(len(p.positions) for p in self.parts.values())
+
+
+@dataclass(frozen=True)
+class _Batch:
+    """Pieces lofted together: same profile, so same topology."""
+
+    positions: np.ndarray  # (P, n, 3)
+    faces: np.ndarray  # (t, 3), per piece
+    joints: np.ndarray  # (P,)
+
+
+# ---------------------------------------------------------------- public API
+
+
+def build_creature_mesh(rig: Rig, creature: CreatureParams, detail: int = 1) -> CreatureMesh:
+    """Rest-pose exoskeleton of ``rig``: one closed piece per bone, by material group.
+
+    Parameters
+    ----------
+    rig : Rig; the binding rig (rest frames are the body frame)
+    creature : CreatureParams; proportions, taper, cross-section, kind
+    detail : int; 1 or more, multiplies ring sides and profile rings
+
+    Returns
+    -------
+    CreatureMesh
+    """
+    if detail < 1:
+        raise ValueError(f"detail: expected an integer >= 1, got {detail}")
+    sizes = _Sizes.of(rig, creature)
+    builders = {
+        "body": _body_batches,
+        "head": _head_batches,
+        "legs": _leg_batches,
+        "antennae": _antenna_batches,
+        "mouthparts": _mouthpart_batches,
+        "rear_antennae": _rear_antenna_batches,
+    }
+    parts = {}
+    for name, build in builders.items():
+        batches = [b for b in build(rig, creature, sizes, detail) if len(b.joints)]
+        if batches:
+            parts[name] = _part_mesh(name, batches)
+    return CreatureMesh(parts)
+
+
+def skin_matrices(rig: Rig, world_f: np.ndarray) -> np.ndarray:
+    """Rest space to posed world per joint, ``world_f @ inv(rest_world)``.
+
+    Parameters
+    ----------
+    rig : Rig
+    world_f : array, shape (J, 4, 4); joint to world in one frame
+
+    Returns
+    -------
+    skin : array, shape (J, 4, 4)
+    """
+    if world_f.shape != rig.rest_world.shape:
+        raise ValueError(f"world_f: expected shape {rig.rest_world.shape}, got {world_f.shape}")
+    return world_f @ np.linalg.inv(rig.rest_world)
+
+
+def pose_part(part: PartMesh, skin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Positions and normals of ``part`` moved rigidly by its joints' skin matrices.
+
+    Parameters
+    ----------
+    part : PartMesh
+    skin : array, shape (J, 4, 4); rigid, from ``skin_matrices``
+
+    Returns
+    -------
+    positions : array of float32, shape (V, 3)
+    normals : array of float32, shape (V, 3)
+    """
+    rotation = skin[:, :3, :3].astype(np.float32)[part.vertex_joint]  # (V, 3, 3)
+    translation = skin[:, :3, 3].astype(np.float32)[part.vertex_joint]  # (V, 3)
+    positions = np.einsum("vij,vj->vi", rotation, part.positions) + translation
+    normals = np.einsum("vij,vj->vi", rotation, part.normals)
+    return positions, normals
+
+
+# ---------------------------------------------------------------- sizes
+
+
+@dataclass(frozen=True)
+class _Sizes:
+    """Radii that several parts derive from, metres."""
+
+    segment_half_width: np.ndarray  # (N,), trunk segment 1 first
+    segment_half_height: np.ndarray  # (N,)
+    leg_radius: float  # at the coxa
+
+    @classmethod
+    def of(cls, rig: Rig, creature: CreatureParams) -> "_Sizes":
+        factor = taper_factors(creature.segments, creature.taper.head, creature.taper.tail)
+        return cls(
+            segment_half_width=0.5 * creature.body_width * factor,
+            segment_half_height=0.5 * creature.body_height * factor,
+            leg_radius=min(0.055 * creature.body_width, 0.3 * _leg_spacing(rig)),
+        )
+
+    @property
+    def head_half_width(self) -> float:
+        return float(self.segment_half_width[0])
+
+
+def taper_factors(n_segments: int, head: float, tail: float) -> np.ndarray:
+    """Width of each trunk segment relative to the widest, shape (N,).
+
+    Rises smoothly from ``head`` at segment 1 over the first tenth of the body
+    (2 to 8 segments), stays 1, and falls to ``tail`` at the last segment over
+    the last eighth (3 to 10 segments).
+    """
+    index = np.arange(n_segments, dtype=float)
+    head_span = np.clip(round(0.1 * n_segments), 2, 8)
+    tail_span = np.clip(round(0.12 * n_segments), 3, 10)
+    rise = _smoothstep(index / head_span)
+    fall = _smoothstep((n_segments - 1 - index) / tail_span)
+    return np.minimum(head + (1 - head) * rise, tail + (1 - tail) * fall)
+
+
+def _smoothstep(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)
+
+
+def _leg_spacing(rig: Rig) -> float:
+    """Median distance between neighbouring coxae on one side, metres (inf if < 2 legs)."""
+    left = rig.legs[rig.leg_side > 0, 0]
+    if len(left) < 2:
+        return np.inf
+    coxae = rig.rest_positions[left]
+    return float(np.median(np.linalg.norm(np.diff(coxae, axis=0), axis=1)))
+
+
+# ---------------------------------------------------------------- profiles
+# Key columns: along_length, along_radius, scale, bow (see tubes.Profile).
+
+
+def _capped(keys: list, detail: int, base_depth: float, tip_depth: float | None) -> Profile:
+    """Profile through ``keys`` with a dome at the base and a dome (or the last key as pole) at the tip."""
+    body = profile_from_keys(np.array(keys, dtype=float), detail)
+    first = keys[0]
+    base = dome(first[0], first[1], first[2], base_depth, detail + 1, toward=-1.0)
+    if tip_depth is None:
+        return base + body
+    last = keys[-1]
+    return base + body + dome(last[0], last[1], last[2], tip_depth, detail + 1, toward=1.0)
+
+
+def _tergite_profile(detail: int) -> Profile:
+    """Trunk segment from its front joint (0) to its rear joint (1).
+
+    A narrow collar reaches forward under the previous segment's rim, a groove
+    at the joint, the full plate, and a flared rear rim that steps in to a
+    short cap hidden inside the next segment's collar.
+    """
+    keys = [
+        [-0.30, 0.0, 0.80, 0],
+        [-0.05, 0.0, 0.82, 0],
+        [0.08, 0.0, 0.90, 0],
+        [0.25, 0.0, 0.99, 0],
+        [0.60, 0.0, 1.00, 0],
+        [0.88, 0.0, 1.02, 0],
+        [0.98, 0.0, 1.05, 0],
+        [1.00, 0.03, 1.00, 0],
+        [1.00, 0.06, 0.84, 0],
+    ]
+    return _capped(keys, detail, base_depth=0.25, tip_depth=0.15)
+
+
+def _tail_profile(detail: int) -> Profile:
+    """Last trunk segment: collar and groove like the others, a rounded end at the tail tip."""
+    keys = [
+        [-0.30, 0.0, 0.80, 0],
+        [-0.05, 0.0, 0.82, 0],
+        [0.08, 0.0, 0.90, 0],
+        [0.30, 0.0, 0.98, 0],
+        [0.60, 0.0, 0.90, 0],
+        [0.82, 0.0, 0.68, 0],
+        [0.95, 0.0, 0.38, 0],
+        [1.00, 0.0, 0.00, 0],
+    ]
+    return _capped(keys, detail, base_depth=0.25, tip_depth=None)
+
+
+def _head_profile(detail: int) -> Profile:
+    """Head capsule from the neck (0) to the head tip (1), its back tucked into the collum."""
+    keys = [
+        [-0.30, 0.0, 0.72, 0],
+        [-0.05, 0.0, 0.80, 0],
+        [0.15, 0.0, 0.96, 0],
+        [0.40, 0.0, 1.00, 0],
+        [0.62, 0.0, 0.95, 0],
+        [0.80, 0.0, 0.80, 0],
+        [0.92, 0.0, 0.55, 0],
+        [1.00, 0.0, 0.00, 0],
+    ]
+    return _capped(keys, detail, base_depth=0.3, tip_depth=None)
+
+
+def _jointed_profile(detail: int, last: bool) -> Profile:
+    """Leg-like piece: a bulge round its joint, a slimmer shaft, a narrow end
+    inserted into the next piece's bulge; the last piece ends in a point."""
+    if last:
+        keys = [[0.0, 0, 1.2, 0], [0.12, 0, 1.0, 0], [0.5, 0, 0.85, 0], [0.82, 0, 0.5, 0], [1.0, 0, 0.0, 0]]
+        return _capped(keys, detail, base_depth=0.55, tip_depth=None)
+    keys = [[0.0, 0, 1.2, 0], [0.12, 0, 1.05, 0], [0.5, 0, 0.95, 0], [0.85, 0, 0.9, 0], [1.0, 0, 0.72, 0]]
+    return _capped(keys, detail, base_depth=0.55, tip_depth=0.6)
+
+
+def _bead_profile(detail: int, last: bool) -> Profile:
+    """Millipede antenna segment: club-shaped, widest past its middle."""
+    if last:
+        keys = [[0.0, 0, 0.75, 0], [0.3, 0, 1.0, 0], [0.7, 0, 1.05, 0], [0.93, 0, 0.7, 0], [1.0, 0, 0.0, 0]]
+        return _capped(keys, detail, base_depth=0.5, tip_depth=None)
+    keys = [[0.0, 0, 0.75, 0], [0.25, 0, 0.95, 0], [0.6, 0, 1.15, 0], [0.85, 0, 1.1, 0], [1.0, 0, 0.7, 0]]
+    return _capped(keys, detail, base_depth=0.5, tip_depth=0.5)
+
+
+def _whip_profile(detail: int, last: bool) -> Profile:
+    """Centipede antenna segment: a smooth thin tube, the last one pointed."""
+    if last:
+        keys = [[0.0, 0, 1.1, 0], [0.1, 0, 1.0, 0], [0.6, 0, 0.75, 0], [1.0, 0, 0.0, 0]]
+        return _capped(keys, detail, base_depth=0.4, tip_depth=None)
+    keys = [[0.0, 0, 1.1, 0], [0.1, 0, 1.0, 0], [0.9, 0, 0.95, 0], [1.0, 0, 0.8, 0]]
+    return _capped(keys, detail, base_depth=0.4, tip_depth=0.5)
+
+
+def _fang_profile(detail: int) -> Profile:
+    """Forcipule claw: thick base, bowed outward so the point hooks inward."""
+    t = np.array([0.0, 0.15, 0.4, 0.65, 0.85, 1.0])
+    keys = np.column_stack([t, np.zeros(6), [1.1, 1.0, 0.8, 0.55, 0.3, 0.0], 0.16 * np.sin(np.pi * t)])
+    return _capped(keys.tolist(), detail, base_depth=0.5, tip_depth=None)
+
+
+# ---------------------------------------------------------------- chains
+
+
+def _chains(rig: Rig, part: Part) -> list[list[int]]:
+    """Bone joints of each chain of ``part``, base first (tip joints excluded)."""
+    parts = np.array([p is part for p in rig.parts])
+    starts = [j for j in np.flatnonzero(parts) if rig.parents[j] < 0 or not parts[rig.parents[j]]]
+    chains = []
+    for j in starts:
+        chain = []
+        while j >= 0 and parts[j] and rig.bone_child[j] >= 0:
+            chain.append(int(j))
+            j = rig.bone_child[j]
+        if chain:
+            chains.append(chain)
+    return chains
+
+
+def _loft_bones(rig: Rig, joints: np.ndarray, radii: np.ndarray, profile: Profile, sides: int,
+                taper: np.ndarray | None = None, squareness: float = 2.0,
+                outward_bow: bool = False, flip: bool = False,
+                bases: np.ndarray | None = None) -> _Batch:
+    """Lofts one piece along the bone of each of ``joints`` (P,) with radii (P, 2).
+
+    ``flip`` lofts from the bone's child towards the joint (the head bone
+    points backwards, but its capsule is shaped from the neck forwards).
+    ``outward_bow`` bends pieces away from the body's midline (+-X).
+    ``bases`` (P, 3) starts pieces elsewhere than at their joint (sockets).
+    """
+    if len(joints) == 0:
+        return _Batch(np.zeros((0, 0, 3)), np.zeros((0, 3), dtype=int), np.zeros(0, dtype=int))
+    heads = rig.rest_positions[joints] if bases is None else bases
+    tails = rig.rest_positions[rig.bone_child[joints]]
+    if flip:
+        heads, tails = tails, heads
+    frames = bone_frames(heads, tails)
+    lengths = np.linalg.norm(tails - heads, axis=1)
+    bow = None
+    if outward_bow:
+        outward = np.array([[s.sign, 0.0, 0.0] for s in (rig.sides[j] for j in joints)])
+        in_plane = np.einsum("pic,pi->pc", frames[:, :, :2], outward)
+        bow = in_plane / np.maximum(np.linalg.norm(in_plane, axis=1, keepdims=True), 1e-12)
+    positions, faces = loft(heads, frames, lengths, radii, profile, sides, taper, bow, squareness)
+    return _Batch(positions, faces, np.asarray(joints))
+
+
+def _chain_batches(rig: Rig, part: Part, base_radius: float, tip_ratio: float,
+                   profile_of, sides: int, sockets=None, outward_bow: bool = False) -> list[_Batch]:
+    """One batch per position along the chains of ``part``; radius tapers linearly
+    from ``base_radius`` at the first joint to ``tip_ratio`` of it at the tip.
+
+    ``profile_of(last: bool) -> Profile`` gives the shape of a piece;
+    ``sockets(joints) -> (P, 3)``, if given, where the first pieces start;
+    ``outward_bow`` bends pieces by their profile's bow away from the midline.
+    """
+    chains = _chains(rig, part)
+    if not chains:
+        return []
+    batches = []
+    for k in range(max(len(c) for c in chains)):
+        members = [c for c in chains if k < len(c)]
+        for last in (False, True):
+            chosen = [c for c in members if (k == len(c) - 1) is last]
+            if not chosen:
+                continue
+            n_bones = np.array([len(c) for c in chosen], dtype=float)
+            start = base_radius * (1 + (tip_ratio - 1) * k / n_bones)
+            end = base_radius * (1 + (tip_ratio - 1) * (k + 1) / n_bones)
+            radii = np.column_stack([start, start])
+            joints = np.array([c[k] for c in chosen])
+            bases = sockets(joints) if sockets is not None and k == 0 else None
+            batches.append(_loft_bones(rig, joints, radii, profile_of(last), sides,
+                                       taper=end / start, bases=bases, outward_bow=outward_bow))
+    return batches
+
+
+# ---------------------------------------------------------------- parts
+
+
+def _body_batches(rig: Rig, creature: CreatureParams, sizes: _Sizes, detail: int) -> list[_Batch]:
+    """Trunk segments: tergite pieces, each tapering to the next one's width,
+    the last one closing the tail."""
+    joints = np.array([j for j in rig.spine if rig.parts[j] is Part.SPINE and rig.bone_child[j] >= 0])
+    segment = rig.segments[joints] - 1
+    radii = np.column_stack([sizes.segment_half_width[segment], sizes.segment_half_height[segment]])
+    following = sizes.segment_half_width[np.minimum(segment + 1, len(sizes.segment_half_width) - 1)]
+    taper = following / radii[:, 0]  # each segment narrows (or widens) to the next one's front
+    squareness = 3.0 if creature.body_cross_section is CrossSection.FLAT else 2.0
+    sides = _SIDES["body"] * detail
+    is_tail = np.arange(len(joints)) == len(joints) - 1
+    return [
+        _loft_bones(rig, joints[~is_tail], radii[~is_tail], _tergite_profile(detail), sides,
+                    taper=taper[~is_tail], squareness=squareness),
+        _loft_bones(rig, joints[is_tail], radii[is_tail], _tail_profile(detail), sides,
+                    squareness=squareness),
+    ]
+
+
+def _head_batches(rig: Rig, creature: CreatureParams, sizes: _Sizes, detail: int) -> list[_Batch]:
+    """Head capsule: flat and a little wider than the first segment for
+    centipedes, rounded and a little narrower than the collum for millipedes."""
+    joints = np.array([j for j in range(rig.n_joints)
+                       if rig.parts[j] is Part.HEAD and rig.bone_child[j] >= 0], dtype=int)
+    if creature.is_centipede:
+        half_width = 1.08 * sizes.head_half_width
+        half_height = 0.9 * sizes.segment_half_height[0]
+    else:
+        half_width = 0.88 * sizes.head_half_width
+        half_height = 0.85 * half_width
+    radii = np.tile([half_width, half_height], (len(joints), 1))
+    points_forward = rig.rest_positions[rig.bone_child[joints], 2] < rig.rest_positions[joints, 2]
+    batches = []
+    for flip in (False, True):
+        chosen = joints[points_forward == flip]
+        batches.append(_loft_bones(rig, chosen, radii[: len(chosen)], _head_profile(detail),
+                                   _SIDES["head"] * detail, flip=flip))
+    return batches
+
+
+def _socket_points(rig: Rig, sizes: _Sizes, joints: np.ndarray) -> np.ndarray:
+    """Where the first piece of a body-borne chain starts, shape (P, 3).
+
+    The joint itself, or, where it lies outside its (tapered) trunk segment,
+    the point pulled in towards the spine until it is inside the segment's
+    cross-section, so no leg floats beside a narrow head or tail segment.
+    """
+    positions = rig.rest_positions[joints]
+    centre = rig.rest_positions[rig.parents[joints]]
+    segment = np.maximum(rig.segments[joints], 1) - 1
+    offset = positions[:, :2] - centre[:, :2]  # across (x) and up (y)
+    half = np.column_stack([sizes.segment_half_width[segment], sizes.segment_half_height[segment]])
+    reach = np.linalg.norm(offset / half, axis=1)
+    inside = _SOCKET_DEPTH / np.maximum(reach, _SOCKET_DEPTH)
+    sockets = positions.copy()
+    sockets[:, :2] = centre[:, :2] + offset * inside[:, None]
+    return sockets
+
+
+# How deep inside a segment's cross-section a socket sits (1: on its surface).
+_SOCKET_DEPTH = 0.8
+
+
+def _leg_batches(rig: Rig, creature: CreatureParams, sizes: _Sizes, detail: int) -> list[_Batch]:
+    return _chain_batches(rig, Part.LEG, sizes.leg_radius, 0.45,
+                          lambda last: _jointed_profile(detail, last), _SIDES["legs"] * detail,
+                          sockets=lambda joints: _socket_points(rig, sizes, joints))
+
+
+def _antenna_batches(rig: Rig, creature: CreatureParams, sizes: _Sizes, detail: int) -> list[_Batch]:
+    """Antennae: whip-like for centipedes, bead-like for millipedes."""
+    width = 2 * sizes.head_half_width
+    if creature.is_centipede:
+        relative_radius, tip, shape = 0.035, 0.4, _whip_profile
+    else:
+        relative_radius, tip, shape = 0.05, 0.7, _bead_profile
+    return _chain_batches(rig, Part.ANTENNA, relative_radius * width, tip,
+                          lambda last: shape(detail, last), _SIDES["antennae"] * detail)
+
+
+def _mouthpart_batches(rig: Rig, creature: CreatureParams, sizes: _Sizes, detail: int) -> list[_Batch]:
+    """Maxillae (short jointed palps) and poison claws (forcipules with a hooked fang)."""
+    sides = _SIDES["mouthparts"] * detail
+    width = 2 * sizes.head_half_width
+    maxillae = _chain_batches(rig, Part.MAXILLA, 0.06 * width, 0.5,
+                              lambda last: _jointed_profile(detail, last=False), sides)
+    claws = _chain_batches(rig, Part.POISON_CLAW, 0.1 * width, 0.7,
+                           lambda last: _fang_profile(detail) if last else _jointed_profile(detail, False),
+                           sides, outward_bow=True)
+    return maxillae + claws
+
+
+def _rear_antenna_batches(rig: Rig, creature: CreatureParams, sizes: _Sizes, detail: int) -> list[_Batch]:
+    """Rear antenna-legs: long thin jointed legs held backwards."""
+    return _chain_batches(rig, Part.REAR_ANTENNA, 0.85 * sizes.leg_radius, 0.35,
+                          lambda last: _jointed_profile(detail, last), _SIDES["rear_antennae"] * detail,
+                          sockets=lambda joints: _socket_points(rig, sizes, joints))
+
+
+# ---------------------------------------------------------------- assembly
+
+
+def _part_mesh(name: str, batches: list[_Batch]) -> PartMesh:
+    """Concatenates batches into one mesh with smooth per-piece normals."""
+    positions, normals, faces, vertex_joint = [], [], [], []
+    piece_sizes, face_sizes, piece_joint = [], [], []
+    offset = 0
+    for batch in batches:
+        n_pieces, n_verts, _ = batch.positions.shape
+        flat = batch.positions.reshape(-1, 3)
+        batch_faces = (batch.faces[None] + n_verts * np.arange(n_pieces)[:, None, None]).reshape(-1, 3)
+        positions.append(flat)
+        normals.append(vertex_normals(flat, batch_faces))
+        faces.append(batch_faces + offset)
+        vertex_joint.append(np.repeat(batch.joints, n_verts))
+        piece_joint.append(batch.joints)
+        piece_sizes.append(np.full(n_pieces, n_verts))
+        face_sizes.append(np.full(n_pieces, len(batch.faces)))
+        offset += len(flat)
+    return PartMesh(
+        name=name,
+        positions=np.concatenate(positions).astype(np.float32),
+        normals=np.concatenate(normals).astype(np.float32),
+        faces=np.concatenate(faces).astype(np.uint32),
+        vertex_joint=np.concatenate(vertex_joint).astype(np.int32),
+        piece_joint=np.concatenate(piece_joint).astype(np.int32),
+        piece_offsets=np.concatenate([[0], np.cumsum(np.concatenate(piece_sizes))]).astype(np.int64),
+        face_offsets=np.concatenate([[0], np.cumsum(np.concatenate(face_sizes))]).astype(np.int64),
+    )
