@@ -1,0 +1,64 @@
+"""Benchmark: build and solve the walking rig; prints joint-frames per second.
+
+Shots: a 750-leg millipede (*Illacme plenipes*: 190 segments, 4 leg joints,
+3.3 cm) and a 21-segment centipede, 240 frames each. Target: the 750-leg shot
+built and solved in under 1 s on a 2-core machine. Reports the median of
+``--repeat`` runs (machines are shared and noisy).
+
+    python bench/pose.py [--repeat 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+import warnings
+
+from rig.animate import animate
+from rig.binding import build_rig
+from rig.params import CreatureParams, MotionParams
+
+SHOTS = {
+    "illacme_750_legs": (
+        CreatureParams(name="Illacme", kind="millipede", segments=190, leg_joints=4, length=0.033),
+        MotionParams(path={"points": [[0.0, 0.0], [0.01, 0.03], [-0.01, 0.06], [0.0, 0.09]]}, speed=0.004),
+    ),
+    "centipede_21_segments": (
+        CreatureParams(name="Centipede", kind="centipede", segments=21, leg_joints=5, length=0.1),
+        MotionParams(path={"closed": True, "points": [[0.12, 0.0], [0.0, 0.12], [-0.12, 0.0], [0.0, -0.12]]}, speed=0.03),
+    ),
+}
+FRAMES = (1, 240)
+FPS = 24.0
+
+
+def run(creature: CreatureParams, motion: MotionParams) -> tuple[float, float, int]:
+    t0 = time.perf_counter()
+    rig = build_rig(creature)
+    t1 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pose = animate(rig, creature, motion, FPS, FRAMES)
+    t2 = time.perf_counter()
+    return t1 - t0, t2 - t1, rig.n_joints * pose.n_frames
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    print(f"{'shot':24s} {'legs':>5s} {'build s':>8s} {'solve s':>8s} {'total s':>8s} {'joint-frames/s':>15s}")
+    for name, (creature, motion) in SHOTS.items():
+        runs = [run(creature, motion) for _ in range(args.repeat)]
+        build = statistics.median(r[0] for r in runs)
+        solve = statistics.median(r[1] for r in runs)
+        total = statistics.median(r[0] + r[1] for r in runs)
+        jf = runs[0][2]
+        legs = len(build_rig(creature).legs)
+        print(f"{name:24s} {legs:5d} {build:8.3f} {solve:8.3f} {total:8.3f} {jf / total:15.3e}")
+    print(f"(median of {args.repeat} runs, {FRAMES[1] - FRAMES[0] + 1} frames each; target: illacme_750_legs total < 1 s)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,234 @@
+"""Walking rig, checked by invariants read from the pose cache alone."""
+
+import re
+import warnings
+
+import numpy as np
+import pytest
+
+from rig.animate import walk
+from rig.binding import build_rig
+from rig.gait import RigWarning
+from rig.params import CreatureParams, MotionParams
+from rig.path import GroundPath
+from rig.posecache import POSE_CACHE_KEYS, read_pose_cache, write_pose_cache
+
+S_CURVE = [[0.0, 0.0], [0.05, 0.12], [-0.05, 0.26], [0.0, 0.4]]
+CIRCLE = {"closed": True, "points": [[0.1, 0.0], [0.0, 0.1], [-0.1, 0.0], [0.0, -0.1]]}
+
+
+def _walk(creature=None, motion=None, fps=48.0, frames=(1, 96)):
+    c = CreatureParams(**(creature or {}))
+    m = MotionParams(**(motion or {}))
+    rig = build_rig(c)
+    return rig, walk(rig, c, m, fps, frames)
+
+
+def _cache(tmp_path, rig, w):
+    return read_pose_cache(write_pose_cache(tmp_path / "pose.npz", rig, w.pose))
+
+
+def _planted_slide(cache) -> float:
+    """Largest movement of any foot between two frames it is planted in."""
+    feet = cache["world"][..., :3, 3][:, cache["feet"]]
+    both = cache["contact"][1:] & cache["contact"][:-1]
+    return float(np.linalg.norm(np.diff(feet, axis=0), axis=-1)[both].max())
+
+
+def _bone_lengths(cache) -> np.ndarray:
+    """Length of every bone (joint to parent) per frame, shape (F, J-1)."""
+    pos = cache["world"][..., :3, 3]
+    child = np.flatnonzero(cache["parents"] >= 0)
+    return np.linalg.norm(pos[:, child] - pos[:, cache["parents"][child]], axis=-1)
+
+
+SHOTS = {
+    "millipede_straight": (None, {"path": {"points": [[0, 0], [0, 0.4]]}}),
+    "millipede_s_curve": (None, {"path": {"points": S_CURVE}}),
+    "centipede_circle": ({"kind": "centipede", "segments": 21}, {"path": CIRCLE, "speed": 0.03}),
+    "millipede_speed_keys": (
+        {"segments": 20, "length": 0.06},
+        {"path": {"points": S_CURVE}, "speed": [[0, 0.0], [0.5, 0.02], [1.0, 0.0], [1.5, -0.01]]},
+    ),
+}
+
+
+@pytest.fixture(scope="module", params=list(SHOTS))
+def shot(request, tmp_path_factory):
+    creature, motion = SHOTS[request.param]
+    rig, w = _walk(creature, motion)
+    return rig, w, _cache(tmp_path_factory.mktemp(request.param), rig, w)
+
+
+def test_pose_cache_has_exactly_the_design_keys_and_shapes(shot):
+    rig, w, cache = shot
+    assert set(cache) == set(POSE_CACHE_KEYS)
+    F, J, L = w.pose.n_frames, rig.n_joints, len(rig.legs)
+    assert cache["world"].shape == (F, J, 4, 4)
+    assert cache["rest_local"].shape == (J, 4, 4)
+    assert cache["contact"].shape == (F, L) and cache["contact"].dtype == bool
+    assert cache["feet"].shape == cache["leg_side"].shape == cache["leg_segment"].shape == (L,)
+    assert list(cache["joint_names"]) == list(rig.names)
+    assert float(cache["fps"]) == 48.0 and int(cache["frame_start"]) == 1
+
+
+def test_planted_feet_do_not_slide(shot):
+    assert _planted_slide(shot[2]) < 1e-12
+
+
+def test_bone_lengths_are_constant(shot):
+    lengths = _bone_lengths(shot[2])
+    assert np.max(np.abs(lengths / lengths[0] - 1)) < 1e-9
+
+
+def test_rest_local_matches_the_rest_bone_lengths(shot):
+    cache = shot[2]
+    rest = np.linalg.norm(cache["rest_local"][cache["parents"] >= 0, :3, 3], axis=-1)
+    assert np.allclose(_bone_lengths(cache)[0], rest, rtol=1e-9, atol=1e-15)
+
+
+def test_feet_never_below_the_ground(shot):
+    cache = shot[2]
+    assert cache["world"][:, cache["feet"], 1, 3].min() > -1e-12
+
+
+def test_planted_feet_are_on_the_ground(shot):
+    cache = shot[2]
+    heights = cache["world"][:, cache["feet"], 1, 3]
+    assert np.abs(heights[cache["contact"]]).max() < 1e-12
+
+
+def test_spine_stays_on_the_head_path(shot):
+    rig, w, cache = shot
+    spine = cache["world"][..., :3, 3][:, rig.spine]
+    on_path = w.path.point(w.spine_arc) + np.array([0, rig.ride_height, 0])
+    assert np.abs(spine - on_path).max() < 1e-12
+    # and the arc lengths are ordered: each joint behind the one before it
+    assert np.all(np.diff(w.spine_arc, axis=1) < 0)
+
+
+def _touchdowns(contact: np.ndarray) -> list[np.ndarray]:
+    """Frames where each leg's foot lands, list of L arrays."""
+    onset = contact[1:] & ~contact[:-1]
+    return [np.flatnonzero(onset[:, leg]) + 1 for leg in range(contact.shape[1])]
+
+
+@pytest.mark.parametrize("duty", [0.3, 0.55, 0.85])
+def test_measured_duty_factor_equals_the_configured_one(duty):
+    rig, w = _walk({"kind": "centipede", "segments": 15}, {"speed": 0.02, "gait": {"duty_factor": duty}}, fps=400, frames=(1, 800))
+    assert w.pose.contact.mean() == pytest.approx(duty, abs=0.01)
+
+
+@pytest.mark.parametrize(
+    "kind,wave,legs_per_wave",
+    [("millipede", "direct", 14), ("centipede", "retrograde", 10), ("centipede", "direct", 8)],
+)
+def test_phase_lag_between_neighbours_and_wave_direction(kind, wave, legs_per_wave):
+    creature = {"kind": kind, "segments": 15}
+    motion = {"speed": 0.02, "gait": {"wave": wave, "legs_per_wave": legs_per_wave}}
+    rig, w = _walk(creature, motion, fps=500, frames=(1, 1000))
+    period = w.gait.stride / 0.02 * 500  # frames per step cycle
+    left = np.flatnonzero(rig.leg_side > 0)
+    downs = _touchdowns(w.pose.contact)
+    lags = []
+    for a, b in zip(left[:-1], left[1:]):
+        ta, tb = downs[a][2], downs[b][downs[b] > downs[a][2] - period / 2][0]
+        lags.append((tb - ta) / period)
+    lags = np.array(lags)
+    expected = 1 / legs_per_wave
+    # retrograde: the leg behind lands later (the wave runs head to tail)
+    signed = expected if wave == "retrograde" else -expected
+    assert np.allclose(lags, signed, atol=2 / period + 1e-9)
+
+
+def test_left_and_right_relation_follows_the_kind():
+    for kind, expected in [("millipede", 0.0), ("centipede", 0.5)]:
+        rig, w = _walk({"kind": kind, "segments": 15}, {"speed": 0.02}, fps=400, frames=(1, 400))
+        u = w.phase[0]
+        diff = np.mod(u[rig.leg_side < 0] - u[rig.leg_side > 0], 1.0)
+        assert np.allclose(diff, expected)
+
+
+def test_stopped_creature_freezes_its_wave():
+    motion = {"speed": [[0.0, 0.02], [0.5, 0.02], [0.51, 0.0], [2.0, 0.0]]}
+    rig, w = _walk({"segments": 20}, motion, fps=24, frames=(1, 48))
+    still = np.flatnonzero(np.diff(w.s_head) == 0) + 1
+    assert len(still) > 10
+    assert np.array_equal(w.pose.world[still[0]], w.pose.world[still[-1]])
+
+
+def test_walking_backwards_keeps_feet_planted(tmp_path):
+    rig, w = _walk({"segments": 20}, {"speed": -0.015, "path": {"points": S_CURVE, "start": 0.2}})
+    assert np.all(np.diff(w.s_head) < 0)
+    assert _planted_slide(_cache(tmp_path, rig, w)) < 1e-12
+
+
+def test_inner_legs_take_shorter_steps_on_a_turn():
+    rig, w = _walk({"kind": "centipede", "segments": 15}, {"path": CIRCLE, "speed": 0.03}, fps=60, frames=(1, 300))
+    feet = w.pose.positions[:, rig.feet]
+    contact = w.pose.contact
+    steps = {1: [], -1: []}
+    for leg in range(len(rig.legs)):
+        holds = [feet[f, leg] for f in _touchdowns(contact)[leg]]
+        steps[int(rig.leg_side[leg])] += list(np.linalg.norm(np.diff(holds, axis=0), axis=-1))
+    # which side faces the circle's centre (the origin)?
+    head = w.pose.world[0, rig.spine[0]]
+    inner = 1 if np.dot(head[:3, 0], -head[:3, 3]) > 0 else -1
+    assert np.mean(steps[inner]) < 0.95 * np.mean(steps[-inner])
+
+
+def test_tail_before_the_path_follows_the_first_tangent():
+    rig, w = _walk({"segments": 20}, {"path": {"points": [[0, 0], [0.02, 0.1], [0.1, 0.2]]}}, frames=(1, 2))
+    tail = w.pose.positions[0, rig.spine[-1]]
+    tangent = w.path.tangent(0.0)
+    behind = tail - np.array([0, rig.ride_height, 0])
+    # on the straight extension: tail = start - distance * tangent
+    assert np.allclose(np.cross(behind, tangent), 0, atol=1e-12) and np.dot(behind, tangent) < 0
+
+
+def test_a_stride_that_makes_neighbouring_feet_meet_is_clamped_with_a_warning():
+    with pytest.warns(RigWarning, match=r"motion\.gait\.stride: 0\.05 m would make neighbouring feet on one side meet .*; clamped to"):
+        rig, w = _walk({"segments": 20}, {"gait": {"stride": 0.05}}, frames=(1, 4))
+    assert w.gait.stride < 0.05
+
+
+def test_clamped_stride_keeps_neighbouring_feet_apart():
+    rig, w = _walk({"segments": 20}, {"gait": {"stride": 0.05}, "speed": 0.005}, fps=200, frames=(1, 400))
+    feet = w.pose.positions[:, rig.feet]
+    left = np.flatnonzero(rig.leg_side > 0)[1:]  # neighbours with legs both sides
+    gaps = np.linalg.norm(feet[:, left[1:]] - feet[:, left[:-1]], axis=-1)
+    rest_gap = np.linalg.norm(np.diff(rig.rest_positions[rig.feet[left]], axis=0), axis=-1)
+    assert gaps.min() > 0.2 * rest_gap.min()
+
+
+def test_unreachable_targets_are_reported_by_leg():
+    with pytest.warns(RigWarning, match=re.escape("Leg 'Jnt_Leg1_L_Millipede': foot target out of reach")):
+        _walk({"kind": "centipede", "segments": 15, "leg_length": 0.004}, {"gait": {"stride": 0.004}}, frames=(1, 30))
+
+
+def test_swings_shorter_than_two_frames_are_reported():
+    with pytest.warns(RigWarning, match=r"motion\.speed: a swing lasts .* frames at 24 fps"):
+        _walk({"segments": 20}, {"speed": 0.5}, fps=24, frames=(1, 10))
+
+
+def test_hairpin_tighter_than_the_body_is_refused():
+    from rig.errors import RigInputError
+
+    with pytest.raises(RigInputError, match=r"motion\.path\.points: the path turns with a radius of"):
+        _walk(None, {"path": {"points": [[0, 0], [0, 0.1], [0.002, 0.1], [0.002, 0.0]]}}, frames=(1, 2))
+
+
+def test_legs_per_wave_and_phi_give_the_same_gait():
+    rig, a = _walk({"kind": "centipede", "segments": 15}, {"gait": {"legs_per_wave": 8, "stride": 0.004}}, frames=(1, 5))
+    spacing = float(np.min(np.abs(np.diff(rig.rest_positions[rig.legs[rig.leg_side > 0, 0], 2]))))
+    phi = 0.004 / (8 * spacing)  # legs per wave = stride / (phi * spacing)
+    _, b = _walk({"kind": "centipede", "segments": 15}, {"gait": {"phi": phi, "stride": 0.004}}, frames=(1, 5))
+    assert b.gait.lag == pytest.approx(a.gait.lag)
+    assert np.allclose(a.pose.world, b.pose.world)
+
+
+@pytest.mark.filterwarnings("ignore::rig.gait.RigWarning")
+def test_closed_path_walks_round_more_than_once():
+    rig, w = _walk({"kind": "centipede", "segments": 15}, {"path": CIRCLE, "speed": 0.1}, fps=24, frames=(1, 240))
+    assert w.s_head[-1] > 1.5 * w.path.length
+    assert np.abs(w.pose.positions[:, rig.spine] - (w.path.point(w.spine_arc) + [0, rig.ride_height, 0])).max() < 1e-12
