@@ -15,7 +15,17 @@ from pydantic import Field, model_validator
 
 from rig.params import CreatureParams, MotionParams, Strict
 
-__all__ = ["CameraMode", "CameraParams", "RenderParams", "OutputParams", "Shot"]
+__all__ = [
+    "PART_GROUPS",
+    "CameraMode",
+    "CameraParams",
+    "MaterialParams",
+    "GroundParams",
+    "LightParams",
+    "RenderParams",
+    "OutputParams",
+    "Shot",
+]
 
 
 class CameraMode(str, Enum):
@@ -27,9 +37,75 @@ class CameraMode(str, Enum):
 Vec3 = tuple[float, float, float]
 
 
+Color = tuple[
+    Annotated[float, Field(ge=0, le=1)],
+    Annotated[float, Field(ge=0, le=1)],
+    Annotated[float, Field(ge=0, le=1)],
+]
+PART_GROUPS = ("body", "head", "legs", "antennae", "mouthparts", "rear_antennae")
+"""Material groups of the creature mesh; the EXR ``partid`` of group ``i`` is ``i + 1``."""
+
+
 class CameraParams(Strict):
+    """Perspective camera. Distances left out are derived from the body length.
+
+    ``track`` follows the smoothed body centre at ``offset``; ``fixed`` stands
+    at ``position`` looking at ``look_at`` (both auto-framed on the whole walk
+    when left out); ``turntable`` orbits the creature once in ``orbit_frames``,
+    posed at ``pose_frame`` (the rest pose when left out), ``elevation`` degrees
+    above the ground at ``distance``.
+    """
+
     mode: CameraMode = CameraMode.TRACK
     fov: Annotated[float, Field(gt=1, lt=170)] = 35.0
+    offset: Optional[Vec3] = None
+    smoothing: Annotated[float, Field(ge=0, le=60)] = 1.0
+    position: Optional[Vec3] = None
+    look_at: Optional[Vec3] = None
+    orbit_frames: Annotated[int, Field(ge=2, le=100000)] = 96
+    pose_frame: Optional[Annotated[int, Field(ge=1)]] = None
+    elevation: Annotated[float, Field(ge=-89, le=89)] = 25.0
+    distance: Optional[Annotated[float, Field(gt=0)]] = None
+
+
+class MaterialParams(Strict):
+    """Glossy chitin: a rough dielectric coat (``roughness``, ``ior``) over ``color``."""
+
+    color: Color = (0.1, 0.05, 0.03)
+    roughness: Annotated[float, Field(ge=0.01, le=1)] = 0.15
+    ior: Annotated[float, Field(ge=1.0, le=3.0)] = 1.56
+
+
+DEFAULT_MATERIALS = {
+    "body": MaterialParams(color=(0.075, 0.032, 0.018), roughness=0.12),
+    "head": MaterialParams(color=(0.05, 0.022, 0.014), roughness=0.12),
+    "legs": MaterialParams(color=(0.55, 0.3, 0.12), roughness=0.25),
+    "antennae": MaterialParams(color=(0.45, 0.24, 0.1), roughness=0.3),
+    "mouthparts": MaterialParams(color=(0.3, 0.14, 0.06), roughness=0.25),
+    "rear_antennae": MaterialParams(color=(0.45, 0.24, 0.1), roughness=0.3),
+}
+
+
+class GroundParams(Strict):
+    """Ground plane at y = 0 with a grid: thin lines every ``cell`` metres, bold every ``major_every`` cells."""
+
+    color: Color = (0.62, 0.57, 0.49)
+    line_color: Color = (0.3, 0.27, 0.23)
+    cell: Annotated[float, Field(gt=0)] = 0.01
+    major_every: Annotated[int, Field(ge=1, le=100)] = 5
+    size: Optional[Annotated[float, Field(gt=0)]] = None
+
+
+class LightParams(Strict):
+    """Sky (uniform environment) plus a sun (a small, far sphere: soft-edged shadows)."""
+
+    sky_color: Color = (0.6, 0.7, 0.85)
+    sky_strength: Annotated[float, Field(ge=0)] = 0.5
+    sun_color: Color = (1.0, 0.93, 0.82)
+    sun_strength: Annotated[float, Field(ge=0)] = 3.2
+    sun_elevation: Annotated[float, Field(gt=0, le=90)] = 42.0
+    sun_azimuth: Annotated[float, Field(ge=-360, le=360)] = -25.0
+    sun_angle: Annotated[float, Field(gt=0, le=30)] = 3.0
 
 
 class RenderParams(Strict):
@@ -37,7 +113,18 @@ class RenderParams(Strict):
     spp: Annotated[int, Field(ge=1, le=65536)] = 64
     fps: Annotated[float, Field(gt=0, le=1000)] = 24.0
     frames: tuple[Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)]] = (1, 48)
-    variant: str = "auto"
+    variant: Literal["auto", "llvm_ad_rgb", "scalar_rgb"] = "auto"
+    sampler: Literal["multijitter", "stratified", "independent"] = "multijitter"
+    aov_spp: Annotated[int, Field(ge=1, le=1024)] = 4
+    max_depth: Annotated[int, Field(ge=1, le=64)] = 4
+    detail: Annotated[int, Field(ge=1, le=8)] = 1
+    materials: dict[Literal[PART_GROUPS], MaterialParams] = {}
+    ground: GroundParams = GroundParams()
+    light: LightParams = LightParams()
+
+    def material(self, group: str) -> MaterialParams:
+        """The configured material of ``group``, else its default."""
+        return self.materials.get(group) or DEFAULT_MATERIALS.get(group, MaterialParams())
 
     @model_validator(mode="after")
     def _frames_ordered(self) -> "RenderParams":
@@ -50,6 +137,8 @@ class RenderParams(Strict):
 class OutputParams(Strict):
     dir: str = "out/millipede"
     name: str = Field("millipede", pattern=r"^[A-Za-z0-9_.-]+$")
+    preview: bool = True
+    pose_cache: bool = True
 
 
 class Shot(Strict):

@@ -1,0 +1,216 @@
+"""Camera paths from a pose: ``track``, ``fixed`` and ``turntable`` (pure numpy).
+
+Every mode gives one eye position and one look-at target per frame of the
+shot. Paths are computed over the shot's whole frame range, so rendering a
+sub-range (``--frames 5-9``) frames those frames exactly as a full render.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from render.shot import CameraMode, CameraParams
+
+__all__ = [
+    "CameraPath",
+    "body_centres",
+    "camera_path",
+    "fixed_camera",
+    "framing_distance",
+    "smooth",
+    "track_camera",
+    "turntable_camera",
+]
+
+TRACK_DIRECTION = np.array([0.72, 0.45, 0.52])
+"""Default eye direction from the creature: its left (+X), above, ahead (+Z)."""
+_MARGIN = 1.15  # framing leaves this much room around the subject
+
+
+@dataclass(frozen=True)
+class CameraPath:
+    """Eye and target per frame.
+
+    Attributes
+    ----------
+    origins : array, shape (F, 3)
+    targets : array, shape (F, 3)
+    """
+
+    origins: np.ndarray
+    targets: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.origins.shape != self.targets.shape or self.origins.shape[1:] != (3,):
+            raise ValueError(
+                f"origins and targets: expected two arrays of shape (F, 3), got "
+                f"{self.origins.shape} and {self.targets.shape}"
+            )
+
+    def __len__(self) -> int:
+        return len(self.origins)
+
+
+def body_centres(positions: np.ndarray, spine: np.ndarray) -> np.ndarray:
+    """Mean position of the spine joints per frame.
+
+    Parameters
+    ----------
+    positions : array, shape (F, J, 3); joint positions
+    spine : array of int, shape (S,); spine joint indices
+
+    Returns
+    -------
+    array, shape (F, 3)
+    """
+    return positions[:, spine].mean(axis=1)
+
+
+def smooth(values: np.ndarray, sigma: float) -> np.ndarray:
+    """Centred Gaussian moving average along axis 0, edges held.
+
+    Parameters
+    ----------
+    values : array, shape (F, D)
+    sigma : float; standard deviation in frames, 0 returns a copy
+
+    Returns
+    -------
+    array, shape (F, D)
+        A constant or linear signal is returned unchanged away from the edges;
+        a constant one everywhere.
+    """
+    values = np.asarray(values, dtype=float)
+    if sigma <= 0 or len(values) < 2:
+        return values.copy()
+    radius = int(math.ceil(3 * sigma))
+    taps = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
+    taps /= taps.sum()
+    padded = np.concatenate([np.repeat(values[:1], radius, 0), values, np.repeat(values[-1:], radius, 0)])
+    return np.stack(
+        [np.convolve(padded[:, d], taps, mode="valid") for d in range(values.shape[1])], axis=1
+    )
+
+
+def framing_distance(radius: float, fov_x: float, aspect: float) -> float:
+    """Distance at which a sphere of ``radius`` fills the narrower field of view.
+
+    Parameters
+    ----------
+    radius : float; metres
+    fov_x : float; horizontal field of view, degrees
+    aspect : float; width / height
+
+    Returns
+    -------
+    float
+        Metres, with a small margin.
+    """
+    half_x = math.radians(fov_x) / 2
+    half_y = math.atan(math.tan(half_x) / aspect)
+    return _MARGIN * radius / math.sin(min(half_x, half_y))
+
+
+def track_camera(centres: np.ndarray, offset: np.ndarray, sigma: float) -> CameraPath:
+    """Follow the smoothed body centre from a fixed world-space offset.
+
+    Parameters
+    ----------
+    centres : array, shape (F, 3); body centre per frame
+    offset : array, shape (3,); eye minus target
+    sigma : float; smoothing, frames
+
+    Returns
+    -------
+    CameraPath
+    """
+    targets = smooth(centres, sigma)
+    return CameraPath(targets + np.asarray(offset, dtype=float), targets)
+
+
+def fixed_camera(n_frames: int, position: np.ndarray, look_at: np.ndarray) -> CameraPath:
+    """The same eye and target on every frame; ``position``, ``look_at`` shape (3,)."""
+    origins = np.repeat(np.asarray(position, dtype=float)[None], n_frames, 0)
+    targets = np.repeat(np.asarray(look_at, dtype=float)[None], n_frames, 0)
+    return CameraPath(origins, targets)
+
+
+def turntable_camera(
+    frames: np.ndarray, orbit_frames: int, center: np.ndarray, distance: float, elevation: float
+) -> CameraPath:
+    """One full orbit every ``orbit_frames`` frames, starting on the creature's left.
+
+    Parameters
+    ----------
+    frames : array of int, shape (F,); frame numbers, frame 1 at angle 0
+    orbit_frames : int; frames per revolution
+    center : array, shape (3,); orbit centre and target
+    distance : float; metres from ``center``
+    elevation : float; degrees above the horizontal
+
+    Returns
+    -------
+    CameraPath
+    """
+    angle = 2 * math.pi * (np.asarray(frames) - 1) / orbit_frames
+    el = math.radians(elevation)
+    ring = np.stack([np.cos(angle), np.zeros_like(angle), -np.sin(angle)], axis=1) * math.cos(el)
+    ring[:, 1] = math.sin(el)
+    targets = np.repeat(np.asarray(center, dtype=float)[None], len(angle), 0)
+    return CameraPath(targets + distance * ring, targets)
+
+
+def camera_path(
+    camera: CameraParams,
+    positions: np.ndarray,
+    spine: np.ndarray,
+    frames: np.ndarray,
+    fps: float,
+    body_length: float,
+    aspect: float,
+) -> CameraPath:
+    """The camera path of a shot, one entry per frame of ``positions``.
+
+    Parameters
+    ----------
+    camera : CameraParams
+    positions : array, shape (F, J, 3); joint positions over the shot (for
+        ``turntable``, the pose it orbits, repeated or a single frame)
+    spine : array of int, shape (S,); spine joints (body centre)
+    frames : array of int, shape (F,); frame numbers
+    fps : float
+    body_length : float; metres, scales the default distances
+    aspect : float; width / height of the image
+
+    Returns
+    -------
+    CameraPath
+    """
+    n = len(frames)
+    if camera.mode is CameraMode.TRACK:
+        centres = body_centres(positions, spine)
+        if camera.offset is not None:
+            offset = np.asarray(camera.offset, dtype=float)
+        else:
+            direction = TRACK_DIRECTION / np.linalg.norm(TRACK_DIRECTION)
+            offset = direction * framing_distance(0.36 * body_length, camera.fov, aspect)
+        return track_camera(centres, offset, camera.smoothing * fps)
+    if camera.mode is CameraMode.FIXED:
+        lo, hi = positions.reshape(-1, 3).min(0), positions.reshape(-1, 3).max(0)
+        look_at = np.asarray(camera.look_at, float) if camera.look_at is not None else (lo + hi) / 2
+        if camera.position is not None:
+            position = np.asarray(camera.position, dtype=float)
+        else:
+            radius = max(0.5 * float(np.linalg.norm(hi - lo)), 0.5 * body_length)
+            direction = TRACK_DIRECTION / np.linalg.norm(TRACK_DIRECTION)
+            position = look_at + direction * framing_distance(radius, camera.fov, aspect)
+        return fixed_camera(n, position, look_at)
+    pose = positions[0]
+    lo, hi = pose.min(0), pose.max(0)
+    center = (lo + hi) / 2
+    radius = 0.5 * float(np.linalg.norm(hi - lo))
+    distance = camera.distance or framing_distance(radius, camera.fov, aspect)
+    return turntable_camera(frames, camera.orbit_frames, center, distance, camera.elevation)

@@ -1,0 +1,224 @@
+"""The Mitsuba scene of a shot as a plain nested dict (no Mitsuba import).
+
+:func:`scene_dict` describes ground, lights, materials, the two sensors and
+the creature's meshes. It is pure: the same inputs give the same dict, and it
+can be checked without rendering. Two kinds of value are not Mitsuba's own and
+are converted by :mod:`render.backend` when the scene is loaded: numpy arrays
+(the ground's grid bitmap) and ``{"type": "myriapod:mesh", ...}`` entries (the
+creature's vertex buffers, see :data:`render.backend.MESH_TYPE`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping
+
+import numpy as np
+
+from render.shot import PART_GROUPS, GroundParams, LightParams, Shot
+
+__all__ = [
+    "CAMERA",
+    "CAMERA_AUX",
+    "MESH_TYPE",
+    "ground_tile",
+    "mesh_key",
+    "scene_dict",
+    "sun_direction",
+]
+
+MESH_TYPE = "myriapod:mesh"
+CAMERA = "camera"
+CAMERA_AUX = "camera_aux"
+_TILE_PX = 40  # pixels per grid cell in the ground bitmap
+_SUN_DISTANCE = 200.0  # metres; far enough that its light is parallel over a walk
+
+
+def mesh_key(group: str) -> str:
+    """Scene-dict key (and ``mi.traverse`` prefix) of a material group's mesh."""
+    return f"creature_{group}"
+
+
+def ground_tile(ground: GroundParams) -> np.ndarray:
+    """One repeat of the ground grid: ``major_every`` cells square.
+
+    Parameters
+    ----------
+    ground : GroundParams
+
+    Returns
+    -------
+    array of float32, shape (P, P, 3)
+        Linear RGB, ``P = major_every * 40``; thin lines on every cell edge,
+        bold ones on the tile edge, so that tiled it draws a major grid.
+    """
+    n = ground.major_every * _TILE_PX
+    x = np.arange(n) + 0.5
+    minor = np.abs(((x + _TILE_PX / 2) % _TILE_PX) - _TILE_PX / 2) < 1.0
+    major = np.minimum(x, n - x) < 2.0
+    line = np.maximum(0.3 * (minor[:, None] | minor[None, :]), 1.0 * (major[:, None] | major[None, :]))
+    base, ink = np.asarray(ground.color, np.float32), np.asarray(ground.line_color, np.float32)
+    return (base + line[..., None] * (ink - base)).astype(np.float32)
+
+
+def sun_direction(light: LightParams) -> np.ndarray:
+    """Unit vector from the ground towards the sun, shape (3,).
+
+    Azimuth 0 is +Z (the way a creature faces at rest), 90 degrees is +X.
+    """
+    el, az = math.radians(light.sun_elevation), math.radians(light.sun_azimuth)
+    return np.array([math.cos(el) * math.sin(az), math.sin(el), math.cos(el) * math.cos(az)])
+
+
+def _rgb(color) -> dict:
+    return {"type": "rgb", "value": [float(c) for c in color]}
+
+
+def _scaled(color, strength: float) -> dict:
+    return {"type": "rgb", "value": [float(c) * strength for c in color]}
+
+
+def _translate_scale(center: np.ndarray, scale: float) -> list[list[float]]:
+    """4x4 row-major matrix: scale uniformly, then translate to ``center``."""
+    m = np.eye(4) * scale
+    m[3, 3] = 1.0
+    m[:3, 3] = center
+    return m.tolist()
+
+
+def _lights(light: LightParams, center: np.ndarray) -> dict:
+    """Uniform sky plus a sun disc of ``sun_angle`` degrees; sun irradiance is ``sun_strength``."""
+    half = math.radians(light.sun_angle) / 2
+    radius = _SUN_DISTANCE * math.sin(half)
+    radiance = light.sun_strength / (math.pi * math.sin(half) ** 2)
+    return {
+        "sky": {"type": "constant", "radiance": _scaled(light.sky_color, light.sky_strength)},
+        "sun": {
+            "type": "sphere",
+            "center": [float(v) for v in center + _SUN_DISTANCE * sun_direction(light)],
+            "radius": radius,
+            "emitter": {"type": "area", "radiance": _scaled(light.sun_color, radiance)},
+        },
+    }
+
+
+def _ground(ground: GroundParams, center: np.ndarray, size: float) -> dict:
+    """A square at y = 0 centred under ``center``; the grid repeats every ``major_every * cell``."""
+    repeat = size / (ground.major_every * ground.cell)
+    # rectangle spans [-1, 1]^2 in its XY plane; rotate -90 degrees about X onto the ground (normal +Y)
+    to_world = [
+        [size / 2, 0.0, 0.0, float(center[0])],
+        [0.0, 0.0, size / 2, 0.0],
+        [0.0, -size / 2, 0.0, float(center[2])],
+        [0.0, 0.0, 0.0, 1.0],
+    ]
+    return {
+        "type": "rectangle",
+        "to_world": to_world,
+        "bsdf": {
+            "type": "diffuse",
+            "reflectance": {
+                "type": "bitmap",
+                "data": ground_tile(ground),
+                "raw": True,
+                "filter_type": "bilinear",
+                "wrap_mode": "repeat",
+                "to_uv": [[repeat, 0, 0, 0], [0, repeat, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]],
+            },
+        },
+    }
+
+
+def _chitin(material) -> dict:
+    """Glossy chitin: rough dielectric coating over a coloured diffuse base."""
+    return {
+        "type": "roughplastic",
+        "distribution": "ggx",
+        "alpha": float(material.roughness),
+        "int_ior": float(material.ior),
+        "ext_ior": 1.0,
+        "nonlinear": True,
+        "diffuse_reflectance": _rgb(material.color),
+    }
+
+
+def _sensor(shot: Shot, sampler: dict, rfilter: str) -> dict:
+    width, height = shot.render.resolution
+    return {
+        "type": "perspective",
+        "fov": float(shot.camera.fov),
+        "fov_axis": "x",
+        "near_clip": 1e-3,
+        "far_clip": 1e3,
+        "to_world": np.eye(4).tolist(),  # placed every frame by the renderer
+        "sampler": sampler,
+        "film": {
+            "type": "hdrfilm",
+            "width": int(width),
+            "height": int(height),
+            "pixel_format": "rgba",
+            "rfilter": {"type": rfilter},
+        },
+    }
+
+
+def scene_dict(shot: Shot, parts: Mapping[str, object], walk_bounds: np.ndarray) -> dict:
+    """Mitsuba scene of ``shot`` with the creature's meshes in their rest pose.
+
+    Parameters
+    ----------
+    shot : Shot
+        Resolution, spp, sampler, camera fov, materials, ground and light.
+    parts : mapping of str to PartMesh
+        Material group (one of ``PART_GROUPS``) to a mesh with ``positions``
+        (V, 3), ``normals`` (V, 3), ``faces`` (T, 3) and ``vertex_joint`` (V,).
+    walk_bounds : array, shape (2, 3)
+        Lower and upper corner of everything the creature covers in the
+        shot; the ground and the sun are centred on it.
+
+    Returns
+    -------
+    dict
+        ``scene``-type dict with keys ``integrator``, ``camera`` (beauty: the
+        shot's sampler, box filter), ``camera_aux`` (AOV and id passes:
+        stratified without jitter, box filter), ``sky``, ``sun``, ``ground``
+        and one ``creature_<group>`` mesh entry per group present.
+
+    Raises
+    ------
+    ValueError
+        If a group is not one of ``PART_GROUPS`` or ``walk_bounds`` has the
+        wrong shape.
+    """
+    walk_bounds = np.asarray(walk_bounds, dtype=float)
+    if walk_bounds.shape != (2, 3):
+        raise ValueError(f"walk_bounds: expected shape (2, 3), got {walk_bounds.shape}")
+    center = walk_bounds.mean(axis=0)
+    extent = float(np.max(walk_bounds[1] - walk_bounds[0]))
+    render = shot.render
+    size = render.ground.size or max(4.0, 30.0 * extent)
+    scene = {
+        "type": "scene",
+        "integrator": {"type": "path", "max_depth": int(render.max_depth), "hide_emitters": False},
+        CAMERA: _sensor(shot, {"type": render.sampler, "sample_count": int(render.spp)}, "box"),
+        CAMERA_AUX: _sensor(shot, {"type": "stratified", "sample_count": 1, "jitter": False}, "box"),
+        "ground": _ground(render.ground, center, size),
+    }
+    scene.update(_lights(render.light, center))
+    for group, part in parts.items():
+        if group not in PART_GROUPS:
+            raise ValueError(f"parts: unknown material group {group!r}; allowed: {', '.join(PART_GROUPS)}")
+        ids = np.stack(
+            [np.asarray(part.vertex_joint) + 1, np.full(len(part.vertex_joint), PART_GROUPS.index(group) + 1)],
+            axis=1,
+        )
+        scene[mesh_key(group)] = {
+            "type": MESH_TYPE,
+            "name": group,
+            "positions": part.positions,
+            "normals": part.normals,
+            "faces": part.faces,
+            "ids": ids,
+            "bsdf": _chitin(render.material(group)),
+        }
+    return scene

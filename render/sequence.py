@@ -1,0 +1,310 @@
+"""Render a shot's frames to ``<output.dir>/<name>.<frame:04d>.exr``.
+
+The scene is loaded once; each frame poses the meshes, moves the camera,
+renders (beauty, AOV, id passes) and writes one EXR atomically. A frame on
+disk counts as done when it reads back whole, has every channel, the shot's
+resolution and the digest of the shot that made it (``myriapodShot``
+attribute); a rerun renders only the frames that are not done, ``force``
+renders them all. Temporary files of killed runs are removed at start.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import statistics
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import OpenEXR
+
+from rig.animate import animate
+from rig.binding import build_rig
+from rig.posecache import write_pose_cache
+from rig.skeleton import Pose, Rig
+from render.backend import FrameImages, Renderer, choose_variant
+from render.camera import CameraPath, camera_path
+from render.exr import is_complete_exr, write_exr
+from render.geometry import CreatureMesh, build_creature_mesh, pose_part, skin_matrices
+from render.progress import Progress
+from render.scene import mesh_key, scene_dict
+from render.shot import PART_GROUPS, CameraMode, Shot
+
+__all__ = [
+    "CHANNELS",
+    "STAGES",
+    "Plan",
+    "SequenceReport",
+    "exr_channels",
+    "frame_path",
+    "frames_done",
+    "plan_shot",
+    "render_sequence",
+    "shot_digest",
+]
+
+CHANNELS = (
+    "R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z",
+    "albedo.R", "albedo.G", "albedo.B", "partid", "jointid",
+)
+"""Channels of every frame. ``partid``: 1-based index in ``PART_GROUPS`` (0 off
+the creature); ``jointid``: joint index + 1 (0 off the creature); both uint32,
+exact (one ray through the pixel centre, never averaged)."""
+
+STAGES = ("pose", "update", "render", "aov", "id", "write")
+"""Timed stages of a frame: posing meshes (numpy), scene update (parameter
+writes and BVH rebuild), beauty render, AOV pass, id pass, EXR write."""
+
+_DIGEST_ATTRIBUTE = "myriapodShot"
+
+
+@dataclass(frozen=True)
+class Plan:
+    """Everything a shot's frames need, computed once.
+
+    Attributes
+    ----------
+    shot : Shot
+    rig : Rig
+    pose : Pose; one frame per frame number of the shot
+    mesh : CreatureMesh; rest pose
+    camera : CameraPath; one entry per frame of ``pose``
+    """
+
+    shot: Shot
+    rig: Rig
+    pose: Pose
+    mesh: CreatureMesh
+    camera: CameraPath
+
+    @property
+    def frames(self) -> np.ndarray:
+        return self.pose.frames
+
+
+@dataclass
+class SequenceReport:
+    """What a run did and where its time went.
+
+    Attributes
+    ----------
+    rendered : list of int; frames rendered in this run
+    skipped : list of int; frames already done on disk
+    paths : list of Path; every requested frame's file, in order
+    stages : dict of str to list of float; seconds per rendered frame per stage
+    first_frame_s : float; from the start of the run to the first frame on disk
+    variant : str
+    """
+
+    rendered: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)
+    paths: list = field(default_factory=list)
+    stages: dict = field(default_factory=lambda: {s: [] for s in STAGES})
+    first_frame_s: float = 0.0
+    variant: str = ""
+
+    def medians(self) -> dict:
+        """Median seconds per frame of each stage (0 when nothing was rendered)."""
+        return {s: statistics.median(v) if v else 0.0 for s, v in self.stages.items()}
+
+    def summary(self) -> str:
+        """One line: median seconds per stage and the share outside ray tracing."""
+        m = self.medians()
+        total = sum(m.values())
+        overhead = total - m["render"]
+        share = 100 * overhead / total if total else 0.0
+        stages = ", ".join(f"{s} {m[s]:.3f}" for s in STAGES)
+        return (
+            f"median s/frame {total:.3f} ({stages}); outside ray tracing {share:.1f}%; "
+            f"first frame after {self.first_frame_s:.1f} s; variant {self.variant}"
+        )
+
+
+def shot_digest(shot: Shot) -> str:
+    """Hash of everything in ``shot`` that changes pixels (not ``output``)."""
+    data = shot.model_dump(mode="json", exclude={"output"})
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def frame_path(shot: Shot, frame: int) -> Path:
+    """``<output.dir>/<name>.<frame:04d>.exr``."""
+    return Path(shot.output.dir) / f"{shot.output.name}.{frame:04d}.exr"
+
+
+def _pose_for(shot: Shot, rig: Rig) -> Pose:
+    """The walk over ``render.frames``, or for a turntable the held pose it orbits."""
+    first, last = shot.render.frames
+    fps = shot.render.fps
+    if shot.camera.mode is not CameraMode.TURNTABLE:
+        return animate(rig, shot.creature, shot.motion, fps, (first, last))
+    n = last - first + 1
+    if shot.camera.pose_frame is None:
+        return Pose.rest(rig, n, fps=fps, frame_start=first)
+    held = animate(rig, shot.creature, shot.motion, fps, (shot.camera.pose_frame, shot.camera.pose_frame))
+    world = np.broadcast_to(held.world[:1], (n,) + held.world.shape[1:]).copy()
+    contact = np.broadcast_to(held.contact[:1], (n,) + held.contact.shape[1:]).copy()
+    return Pose(world=world, contact=contact, fps=fps, frame_start=first)
+
+
+def plan_shot(shot: Shot) -> Plan:
+    """Build rig, pose, rest mesh and camera path of ``shot``.
+
+    Raises
+    ------
+    RigInputError
+        From the rig builder or the walk, naming the config key at fault.
+    """
+    rig = build_rig(shot.creature)
+    pose = _pose_for(shot, rig)
+    mesh = build_creature_mesh(rig, shot.creature, detail=shot.render.detail)
+    width, height = shot.render.resolution
+    camera = camera_path(
+        shot.camera, pose.positions, rig.spine, pose.frames, pose.fps, rig.body_length, width / height
+    )
+    return Plan(shot=shot, rig=rig, pose=pose, mesh=mesh, camera=camera)
+
+
+def _walk_bounds(plan: Plan) -> np.ndarray:
+    """Corners of all joints over the shot, shape (2, 3)."""
+    points = plan.pose.positions.reshape(-1, 3)
+    return np.stack([points.min(0), points.max(0)])
+
+
+def exr_channels(images: FrameImages) -> dict[str, np.ndarray]:
+    """Named EXR channels of a rendered frame, each shape (H, W)."""
+    channels = {c: images.rgba[..., i] for i, c in enumerate("RGBA")}
+    channels["Z"] = images.depth
+    channels.update({f"N.{a}": images.normal[..., i] for i, a in enumerate("XYZ")})
+    channels.update({f"albedo.{c}": images.albedo[..., i] for i, c in enumerate("RGB")})
+    channels["partid"] = images.part_id
+    channels["jointid"] = images.joint_id
+    return {k: np.ascontiguousarray(v) for k, v in channels.items()}
+
+
+def _is_done(path: Path, shot: Shot, digest: str) -> bool:
+    """A frame that reads back whole, with all channels, the shot's size and digest."""
+    if not is_complete_exr(path, CHANNELS):
+        return False
+    header = OpenEXR.File(str(path), header_only=True).header()
+    width, height = shot.render.resolution
+    window = header.get("dataWindow")
+    size_ok = window is not None and tuple(np.asarray(window[1]) - np.asarray(window[0]) + 1) == (width, height)
+    return size_ok and header.get(_DIGEST_ATTRIBUTE) == digest
+
+
+def frames_done(shot: Shot, frames: Sequence[int]) -> list[int]:
+    """Those of ``frames`` whose files on disk are finished frames of this very shot."""
+    digest = shot_digest(shot)
+    return [f for f in frames if _is_done(frame_path(shot, f), shot, digest)]
+
+
+def _remove_stale_temporaries(shot: Shot) -> None:
+    """Delete temporary frame files left by runs that were killed (their process is gone)."""
+    folder = Path(shot.output.dir)
+    pattern = re.compile(rf"^\.{re.escape(shot.output.name)}\.\d+\.exr\.tmp-(\d+)\.exr$")
+    for entry in folder.glob(f".{shot.output.name}.*.tmp-*.exr"):
+        match = pattern.match(entry.name)
+        if match and not _process_alive(int(match.group(1))):
+            entry.unlink(missing_ok=True)
+
+
+def _process_alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _partid_legend() -> str:
+    return ",".join(f"{i + 1}={g}" for i, g in enumerate(PART_GROUPS))
+
+
+def render_sequence(
+    plan: Plan,
+    frames: Sequence[int] | None = None,
+    force: bool = False,
+    variant: str | None = None,
+    progress: Progress | None | bool = True,
+) -> SequenceReport:
+    """Render ``frames`` of a planned shot to EXR files, skipping finished ones.
+
+    Parameters
+    ----------
+    plan : Plan
+    frames : sequence of int, optional
+        Frame numbers inside ``render.frames``; default all of them.
+    force : bool
+        Render every requested frame even if a finished file exists.
+    variant : str, optional
+        Overrides ``render.variant``.
+    progress : Progress, bool
+        True: a :class:`Progress` on stderr; False or None: silent.
+
+    Returns
+    -------
+    SequenceReport
+
+    Raises
+    ------
+    ValueError
+        If a frame lies outside the shot's frame range.
+    BackendError
+        If the variant cannot run here.
+    """
+    start = time.perf_counter()
+    shot = plan.shot
+    all_frames = [int(f) for f in plan.frames]
+    frames = all_frames if frames is None else [int(f) for f in frames]
+    outside = [f for f in frames if f not in all_frames]
+    if outside:
+        raise ValueError(f"frame {outside[0]} is outside the shot's frames {all_frames[0]}-{all_frames[-1]}")
+    out_dir = Path(shot.output.dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    _remove_stale_temporaries(shot)
+
+    report = SequenceReport(paths=[frame_path(shot, f) for f in frames])
+    report.skipped = [] if force else frames_done(shot, frames)
+    todo = [f for f in frames if f not in set(report.skipped)]
+    if shot.output.pose_cache and shot.camera.mode is not CameraMode.TURNTABLE:
+        write_pose_cache(out_dir / f"{shot.output.name}.pose.npz", plan.rig, plan.pose)
+    report.variant = choose_variant(variant or shot.render.variant)
+    if not todo:
+        return report
+
+    scene = scene_dict(shot, plan.mesh.parts, _walk_bounds(plan))
+    renderer = Renderer(scene, spp=shot.render.spp, aov_spp=shot.render.aov_spp)
+    bar = Progress(len(todo)) if progress is True else (progress or None)
+    attributes = {_DIGEST_ATTRIBUTE: shot_digest(shot), "myriapodPartIds": _partid_legend()}
+    for frame in todo:
+        t0 = time.perf_counter()
+        i = frame - plan.pose.frame_start
+        skin = skin_matrices(plan.rig, plan.pose.world[i])
+        posed = {g: pose_part(part, skin) for g, part in plan.mesh.parts.items()}
+        t_pose = time.perf_counter() - t0
+        for group, (positions, normals) in posed.items():
+            renderer.set_mesh(mesh_key(group), positions, normals)
+        renderer.set_camera(plan.camera.origins[i], plan.camera.targets[i])
+        images = renderer.render(seed=frame)
+        t1 = time.perf_counter()
+        write_exr(frame_path(shot, frame), exr_channels(images), attributes=dict(attributes, frame=frame))
+        timings = dict(images.timings, pose=t_pose, write=time.perf_counter() - t1)
+        for stage in STAGES:
+            report.stages[stage].append(timings[stage])
+        report.rendered.append(frame)
+        if len(report.rendered) == 1:
+            report.first_frame_s = time.perf_counter() - start
+        if bar:
+            bar.frame_done(frame, time.perf_counter() - t0)
+    if bar:
+        bar.finish()
+    return report
