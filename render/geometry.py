@@ -182,9 +182,9 @@ def pose_part(part: PartMesh, skin: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     positions : array of float32, shape (V, 3)
     normals : array of float32, shape (V, 3)
     """
-    rotation = skin[:, :3, :3].astype(np.float32)[part.vertex_joint]  # (V, 3, 3)
-    translation = skin[:, :3, 3].astype(np.float32)[part.vertex_joint]  # (V, 3)
-    positions = np.einsum("vij,vj->vi", rotation, part.positions) + translation
+    per_vertex = np.take(skin[:, :3, :].astype(np.float32), part.vertex_joint, axis=0)  # (V, 3, 4)
+    rotation = per_vertex[:, :, :3]
+    positions = np.einsum("vij,vj->vi", rotation, part.positions) + per_vertex[:, :, 3]
     normals = np.einsum("vij,vj->vi", rotation, part.normals)
     return positions, normals
 
@@ -211,7 +211,14 @@ class _Sizes:
 
     @property
     def head_half_width(self) -> float:
+        """Half-width of the front of the first trunk segment."""
         return float(self.segment_half_width[0])
+
+    @property
+    def collum_half_width(self) -> float:
+        """Half-width of the first trunk segment at its widest, its rear rim."""
+        following = self.segment_half_width[min(1, len(self.segment_half_width) - 1)]
+        return _RIM_FLARE * float(max(self.segment_half_width[0], following))
 
 
 def taper_factors(n_segments: int, head: float, tail: float) -> np.ndarray:
@@ -258,6 +265,10 @@ def _capped(keys: list, detail: int, base_depth: float, tip_depth: float | None)
     return base + body + dome(last[0], last[1], last[2], tip_depth, detail + 1, toward=1.0)
 
 
+# How far a trunk segment's rear rim flares beyond its plate.
+_RIM_FLARE = 1.05
+
+
 def _tergite_profile(detail: int) -> Profile:
     """Trunk segment from its front joint (0) to its rear joint (1).
 
@@ -272,7 +283,7 @@ def _tergite_profile(detail: int) -> Profile:
         [0.25, 0.0, 0.99, 0],
         [0.60, 0.0, 1.00, 0],
         [0.88, 0.0, 1.02, 0],
-        [0.98, 0.0, 1.05, 0],
+        [0.98, 0.0, _RIM_FLARE, 0],
         [1.00, 0.03, 1.00, 0],
         [1.00, 0.06, 0.84, 0],
     ]
@@ -448,10 +459,10 @@ def _head_batches(rig: Rig, creature: CreatureParams, sizes: _Sizes, detail: int
     joints = np.array([j for j in range(rig.n_joints)
                        if rig.parts[j] is Part.HEAD and rig.bone_child[j] >= 0], dtype=int)
     if creature.is_centipede:
-        half_width = 1.08 * sizes.head_half_width
+        half_width = 1.06 * sizes.collum_half_width
         half_height = 0.9 * sizes.segment_half_height[0]
     else:
-        half_width = 0.88 * sizes.head_half_width
+        half_width = 0.85 * sizes.collum_half_width
         half_height = 0.85 * half_width
     radii = np.tile([half_width, half_height], (len(joints), 1))
     points_forward = rig.rest_positions[rig.bone_child[joints], 2] < rig.rest_positions[joints, 2]

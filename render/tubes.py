@@ -196,7 +196,8 @@ def loft(origins: np.ndarray, frames: np.ndarray, lengths: np.ndarray,
     taper : array, shape (P,), optional; radius at the bone's end relative to
         its start, applied linearly along the bone (1: none)
     bow_direction : array, shape (P, 2), optional; unit direction (across, up)
-        in which ``profile.bow`` moves ring centres
+        in which ``profile.bow`` moves ring centres (rings then tilt to stay
+        square to the curved centreline)
     squareness : float; exponent of the superellipse ring ``|x|^n + |y|^n = 1``:
         2 is an ellipse, larger values flatten top and bottom (tergite plates)
 
@@ -222,9 +223,14 @@ def loft(origins: np.ndarray, frames: np.ndarray, lengths: np.ndarray,
 
     angle = 2 * np.pi * np.arange(sides) / sides
     ring_local = _superellipse(angle, squareness)  # (S, 2)
-    local_xy = (ring_scale[:, 1:-1, None, None] * ring_local * radii[:, None, None, :]
-                + (bow[:, 1:-1, None] * bow_direction[:, None, :])[:, :, None, :])  # (P, R-2, S, 2)
-    local_z = np.broadcast_to(along[:, 1:-1, None, None], local_xy.shape[:3] + (1,))
+    ring_xy = ring_scale[:, 1:-1, None, None] * ring_local * radii[:, None, None, :]  # (P, R-2, S, 2)
+    # Rings of a bowed piece stand square to its curved centreline: the ring's
+    # extent along the bow direction tilts by the centreline's slope.
+    slope = np.arctan2(bow[:, 2:] - bow[:, :-2], along[:, 2:] - along[:, :-2])[:, :, None]  # (P, R-2, 1)
+    toward_bow = np.einsum("prsc,pc->prs", ring_xy, bow_direction)
+    local_xy = (ring_xy + ((np.cos(slope) - 1) * toward_bow + bow[:, 1:-1, None])[..., None]
+                * bow_direction[:, None, None, :])
+    local_z = (along[:, 1:-1, None] - np.sin(slope) * toward_bow)[..., None]
     rings = np.concatenate([local_xy, local_z], axis=-1).reshape(n_pieces, -1, 3)
     poles = np.stack([along[:, 0], along[:, -1]], axis=1)[..., None] * np.array([0.0, 0.0, 1.0])
     poles[..., :2] += bow[:, [0, -1], None] * bow_direction[:, None, :]
