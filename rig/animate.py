@@ -80,11 +80,12 @@ def walk(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, f
     _warn_skipped_swings(s_head, gait, fps)
     targets, contact = _foot_targets(rig, path, gait, phase, offsets)
 
-    positions, rotations, overreach = solve_legs(chains, world[:, chains.hip_parent], targets)
-    _warn_out_of_reach(rig, overreach, frames[0])
-    legs = rig.legs
-    world[:, legs, :3, :3] = rotations
-    world[..., :3, 3][:, legs] = positions
+    solved = solve_legs(chains, world[:, chains.hip_parent], targets)
+    _warn_out_of_reach(rig, solved.overreach, frames[0])
+    legs, knee = rig.legs, solved.knee
+    world[..., :3, :3][:, legs[:, :knee]] = solved.proximal[:, :, None]
+    world[..., :3, :3][:, legs[:, knee:]] = solved.distal[:, :, None]
+    world[..., :3, 3][:, legs] = solved.positions
 
     _ride_rigidly(rig, world, solved=np.concatenate([[0], rig.spine, legs.ravel()]))
     pose = Pose(world=world, contact=contact, fps=float(fps), frame_start=int(frames[0]))

@@ -57,52 +57,85 @@ class LegChains:
         return cls(parent, rest[coxa] - rest[parent], chain, knee, plane_r)
 
 
-def _axis_rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotation matrices about unit ``axis`` (..., 3) by ``angle`` (...), (..., 3, 3)."""
-    x, y, z = axis[..., 0], axis[..., 1], axis[..., 2]
-    c, s = np.cos(angle), np.sin(angle)
-    C = 1.0 - c
-    return np.stack(
-        [
-            np.stack([c + x * x * C, x * y * C - z * s, x * z * C + y * s], -1),
-            np.stack([y * x * C + z * s, c + y * y * C, y * z * C - x * s], -1),
-            np.stack([z * x * C - y * s, z * y * C + x * s, c + z * z * C], -1),
-        ],
-        -2,
-    )
+@dataclass(frozen=True)
+class LegSolution:
+    """Solved legs for every frame.
+
+    positions : (F, L, K+1, 3) world joint positions, coxa to foot tip
+    proximal : (F, L, 3, 3) joint-to-world rotation of joints ``[:knee]``
+    distal : (F, L, 3, 3) joint-to-world rotation of joints ``[knee:]``
+    overreach : (F, L) metres by which the target is out of reach (0 if reachable)
+    """
+
+    positions: np.ndarray
+    proximal: np.ndarray
+    distal: np.ndarray
+    knee: int
+    overreach: np.ndarray
+
+    def rotations(self) -> np.ndarray:
+        """Rotation of every leg joint, shape (F, L, K+1, 3, 3)."""
+        n = self.positions.shape[2]
+        return np.concatenate(
+            [np.repeat(self.proximal[:, :, None], self.knee, 2), np.repeat(self.distal[:, :, None], n - self.knee, 2)], 2
+        )
 
 
-def solve_legs(legs: LegChains, spine_world: np.ndarray, targets: np.ndarray):
+def _cross_matrix(n: np.ndarray) -> np.ndarray:
+    """Cross-product matrices ``[n]x``, shape (..., 3) -> (..., 3, 3)."""
+    z = np.zeros(n.shape[:-1])
+    x, y, w = n[..., 0], n[..., 1], n[..., 2]
+    return np.stack([np.stack([z, -w, y], -1), np.stack([w, z, -x], -1), np.stack([-y, x, z], -1)], -2)
+
+
+def _rotate_points(q, n, c, s):
+    """Rotate points ``q`` (L, k, 3) about unit axes ``n`` (L, 3) by angles with
+    cosines/sines ``c, s`` (F, L) (Rodrigues), shape (F, L, k, 3)."""
+    nxq = np.cross(n[:, None], q)
+    nnq = n[:, None] * np.sum(n[:, None] * q, -1, keepdims=True)
+    c, s = c[..., None, None], s[..., None, None]
+    return q * c + nxq * s + nnq * (1.0 - c)
+
+
+def _axis_matrix(n, c, s):
+    """Rotation matrices about axes ``n`` (L, 3), shape (F, L, 3, 3)."""
+    K = _cross_matrix(n)
+    NN = n[:, :, None] * n[:, None, :]
+    c, s = c[..., None, None], s[..., None, None]
+    return np.eye(3) * c + K * s + NN * (1.0 - c)
+
+
+def _angle(v: np.ndarray) -> np.ndarray:
+    """Angle of 2-D vectors (..., 2) from the r axis towards up, (...)."""
+    return np.arctan2(v[..., 1], v[..., 0])
+
+
+def solve_legs(legs: LegChains, spine_world: np.ndarray, targets: np.ndarray) -> LegSolution:
     """Solve every leg to its foot target.
 
     Parameters
     ----------
     spine_world : array, shape (F, L, 4, 4); world transform of each leg's parent
     targets : array, shape (F, L, 3); world foot targets
-
-    Returns
-    -------
-    positions : array, shape (F, L, K+1, 3); world joint positions
-    rotations : array, shape (F, L, K+1, 3, 3); joint to world rotations
-    overreach : array, shape (F, L); metres by which the target is out of reach
-        (0 where reachable)
     """
     R_body = spine_world[..., :3, :3]
-    hip = spine_world[..., :3, 3] + np.einsum("flij,lj->fli", R_body, legs.hip_offset)
-    t = np.einsum("flji,flj->fli", R_body, targets - hip)  # target in the hip frame
+    hip = spine_world[..., :3, 3] + np.sum(R_body * legs.hip_offset[None, :, None, :], -1)
+    t = np.sum(R_body * (targets - hip)[..., :, None], -2)  # target in the hip frame
 
-    # 1. coxa yaw about the vertical: bring the rest plane onto the target
-    r0 = legs.plane_r[None]
-    t_h = t * np.array([1.0, 0.0, 1.0])
+    # 1. coxa yaw about the vertical: turn the rest leg plane onto the target
+    r0 = legs.plane_r
+    t_h = np.stack([t[..., 0], np.zeros_like(t[..., 0]), t[..., 2]], -1)
     r_t = t_h / np.maximum(np.linalg.norm(t_h, axis=-1, keepdims=True), 1e-15)
-    yaw = np.arctan2(np.cross(r0, r_t)[..., 1], np.sum(r0 * r_t, axis=-1))
-    R_yaw = _axis_rotation(np.broadcast_to(_UP, yaw.shape + (3,)), yaw)
+    yaw = np.arctan2(r0[:, 2] * r_t[..., 0] - r0[:, 0] * r_t[..., 2], np.sum(r0 * r_t, -1))
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    b0, b1, b2 = R_body[..., 0], R_body[..., 1], R_body[..., 2]  # columns
+    R_hip = np.stack([cy[..., None] * b0 - sy[..., None] * b2, b1, sy[..., None] * b0 + cy[..., None] * b2], -1)
 
-    # 2-3. two-bone solve in the leg plane (coordinates r outwards, y up)
+    # 2-3. two-bone solve in the leg plane (coordinates: r outwards, y up)
     k = legs.knee
     knee0, foot0 = legs.chain[:, k], legs.chain[:, -1]
-    plane = lambda v: np.stack([np.sum(v * legs.plane_r, -1), v[..., 1]], -1)  # noqa: E731
-    K0, F0 = plane(knee0), plane(foot0)  # (L, 2)
+    K0 = np.stack([np.sum(knee0 * r0, -1), knee0[:, 1]], -1)  # (L, 2)
+    F0 = np.stack([np.sum(foot0 * r0, -1), foot0[:, 1]], -1)
     a = np.linalg.norm(K0, axis=-1)
     b = np.linalg.norm(F0 - K0, axis=-1)
     T = np.stack([np.sum(t * r_t, -1), t[..., 1]], -1)  # (F, L, 2)
@@ -111,28 +144,22 @@ def solve_legs(legs: LegChains, spine_world: np.ndarray, targets: np.ndarray):
     D = np.clip(dist, lo, hi)
     overreach = np.maximum(dist - hi, 0.0) + np.maximum(lo - dist, 0.0)
     cos_hip = np.clip((a * a + D * D - b * b) / (2 * a * D), -1.0, 1.0)
-    ang_T = np.arctan2(T[..., 1], T[..., 0])
-    ang_K = ang_T + np.arccos(cos_hip)  # knee above the hip-foot line
+    ang_K = _angle(T) + np.arccos(cos_hip)  # knee above the hip-foot line
     K = a[..., None] * np.stack([np.cos(ang_K), np.sin(ang_K)], -1)
     lift = ang_K - _angle(K0)
     bend = _angle(T - K) - _angle(F0 - K0)
 
-    axis = np.cross(legs.plane_r, _UP)  # rotating plane_r towards up
-    R_lift = _axis_rotation(np.broadcast_to(axis, lift.shape + (3,)), lift)
-    R_bend = _axis_rotation(np.broadcast_to(axis, bend.shape + (3,)), bend)
-
-    chain = legs.chain  # (L, K+1, 3)
-    prox = np.einsum("flij,lkj->flki", R_lift, chain[:, :k])
-    knee_pos = np.einsum("flij,lj->fli", R_lift, knee0)
-    dist_part = knee_pos[:, :, None] + np.einsum("flij,lkj->flki", R_bend, chain[:, k:] - knee0[:, None])
-    local = np.concatenate([prox, dist_part], axis=2)
-    R_hip = R_body @ R_yaw
-    positions = hip[:, :, None] + np.einsum("flij,flkj->flki", R_hip, local)
-    n_joints = chain.shape[1]
-    group = np.concatenate([np.repeat((R_hip @ R_lift)[:, :, None], k, 2), np.repeat((R_hip @ R_bend)[:, :, None], n_joints - k, 2)], 2)
-    return positions, group, overreach
-
-
-def _angle(v: np.ndarray) -> np.ndarray:
-    """Angle of 2-D vectors (..., 2) from the r axis towards up, (...)."""
-    return np.arctan2(v[..., 1], v[..., 0])
+    n = np.cross(r0, _UP)  # axis rotating the plane's r towards up
+    cl, sl, cb, sb = np.cos(lift), np.sin(lift), np.cos(bend), np.sin(bend)
+    prox = _rotate_points(legs.chain[:, :k], n, cl, sl)
+    knee_pos = _rotate_points(knee0[:, None], n, cl, sl)
+    dist_part = knee_pos + _rotate_points(legs.chain[:, k:] - knee0[:, None], n, cb, sb)
+    local = np.concatenate([prox, dist_part], axis=2)  # (F, L, K+1, 3) in the yawed hip frame
+    positions = hip[:, :, None] + local @ np.swapaxes(R_hip, -1, -2)
+    return LegSolution(
+        positions=positions,
+        proximal=R_hip @ _axis_matrix(n, cl, sl),
+        distal=R_hip @ _axis_matrix(n, cb, sb),
+        knee=k,
+        overreach=overreach,
+    )
