@@ -498,6 +498,7 @@ _SOCKET_DEPTH = 0.8
 
 
 def _leg_batches(rig: Rig, creature: CreatureParams, sizes: _Sizes, detail: int) -> list[_Batch]:
+    """Legs: tapering jointed pieces, coxa to a pointed tip at the foot."""
     return _chain_batches(rig, Part.LEG, sizes.leg_radius, 0.45,
                           lambda last: _jointed_profile(detail, last), _SIDES["legs"] * detail,
                           sockets=lambda joints: _socket_points(rig, sizes, joints))
@@ -518,8 +519,8 @@ def _mouthpart_batches(rig: Rig, creature: CreatureParams, sizes: _Sizes, detail
     """Maxillae (short jointed palps) and poison claws (forcipules with a hooked fang)."""
     sides = _SIDES["mouthparts"] * detail
     width = 2 * sizes.head_half_width
-    maxillae = _chain_batches(rig, Part.MAXILLA, 0.06 * width, 0.5,
-                              lambda last: _jointed_profile(detail, last=False), sides)
+    rounded_palp = lambda last: _jointed_profile(detail, last=False)  # no point, even at the tip
+    maxillae = _chain_batches(rig, Part.MAXILLA, 0.06 * width, 0.5, rounded_palp, sides)
     claws = _chain_batches(rig, Part.POISON_CLAW, 0.1 * width, 0.7,
                            lambda last: _fang_profile(detail) if last else _jointed_profile(detail, False),
                            sides, outward_bow=True)
