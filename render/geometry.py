@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rig.anatomy import taper_factors
 from rig.params import CreatureParams, CrossSection
 from rig.skeleton import Part, Rig
 
@@ -219,26 +220,6 @@ class _Sizes:
         """Half-width of the first trunk segment at its widest, its rear rim."""
         following = self.segment_half_width[min(1, len(self.segment_half_width) - 1)]
         return _RIM_FLARE * float(max(self.segment_half_width[0], following))
-
-
-def taper_factors(n_segments: int, head: float, tail: float) -> np.ndarray:
-    """Width of each trunk segment relative to the widest, shape (N,).
-
-    Rises smoothly from ``head`` at segment 1 over the first tenth of the body
-    (2 to 8 segments), stays 1, and falls to ``tail`` at the last segment over
-    the last eighth (3 to 10 segments).
-    """
-    index = np.arange(n_segments, dtype=float)
-    head_span = np.clip(round(0.1 * n_segments), 2, 8)
-    tail_span = np.clip(round(0.12 * n_segments), 3, 10)
-    rise = _smoothstep(index / head_span)
-    fall = _smoothstep((n_segments - 1 - index) / tail_span)
-    return np.minimum(head + (1 - head) * rise, tail + (1 - tail) * fall)
-
-
-def _smoothstep(x: np.ndarray) -> np.ndarray:
-    x = np.clip(x, 0.0, 1.0)
-    return x * x * (3 - 2 * x)
 
 
 def _leg_spacing(rig: Rig) -> float:

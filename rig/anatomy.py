@@ -6,7 +6,7 @@ import numpy as np
 
 from .params import CreatureParams, LEG_JOINT_WORDS
 
-__all__ = ["leg_pairs_per_segment", "leg_joint_words", "leg_pair_offsets"]
+__all__ = ["leg_pairs_per_segment", "leg_joint_words", "leg_pair_offsets", "taper_factors"]
 
 # Which anatomical joints a leg keeps when it has fewer than six (thesis 5.2:
 # "the number of leg joints may be reduced to two").
@@ -50,3 +50,24 @@ def leg_joint_words(creature: CreatureParams) -> tuple[str, ...]:
 def leg_pair_offsets(pairs: int) -> tuple[float, ...]:
     """Where along a segment (0 front, 1 back) each of its leg pairs sits."""
     return {0: (), 1: (0.5,), 2: (0.3, 0.75)}[pairs]
+
+
+def taper_factors(n_segments: int, head: float, tail: float) -> np.ndarray:
+    """Width of each trunk segment relative to the widest, shape (N,).
+
+    Rises smoothly from ``head`` at segment 1 over the first tenth of the body
+    (2 to 8 segments), stays 1, and falls to ``tail`` at the last segment over
+    the last eighth (3 to 10 segments). The rig places leg attachments and the
+    geometry sizes the segments with this one curve.
+    """
+    index = np.arange(n_segments, dtype=float)
+    head_span = np.clip(round(0.1 * n_segments), 2, 8)
+    tail_span = np.clip(round(0.12 * n_segments), 3, 10)
+    rise = _smoothstep(index / head_span)
+    fall = _smoothstep((n_segments - 1 - index) / tail_span)
+    return np.minimum(head + (1 - head) * rise, tail + (1 - tail) * fall)
+
+
+def _smoothstep(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .anatomy import PROXIMAL_WORDS, leg_joint_words, leg_pair_offsets, leg_pairs_per_segment
+from .anatomy import PROXIMAL_WORDS, leg_joint_words, leg_pair_offsets, leg_pairs_per_segment, taper_factors
 from .errors import RigInputError
 from .naming import JointKey, Namer
 from .params import CreatureParams
@@ -68,6 +68,7 @@ def place_locators(creature: CreatureParams, namer: Namer) -> Locators:
     words = leg_joint_words(creature) + ("foot",)
     spine_z = np.array([pos[JointKey("spine", i + 1, C)][2] for i in range(n)] + [end[2]])
     left = [s for s in slots if s.side is Side.LEFT]
+    taper = taper_factors(n, creature.taper.head, creature.taper.tail)
     if left:
         first = _leg_chain(creature, spine_z, left[0], words)
         last = _leg_chain(creature, spine_z, left[-1], words)
@@ -75,6 +76,7 @@ def place_locators(creature: CreatureParams, namer: Namer) -> Locators:
             t = _interp_t(spine_z, left[0], left[-1], slot)
             chain = (1 - t) * first + t * last
             chain[:, 2] = _leg_z(spine_z, slot) + (chain[:, 2] - chain[0, 2])
+            chain[:, 0] -= (1.0 - taper[slot.segment - 1]) * chain[0, 0]  # narrow segments: leg moves in
             if slot.side is Side.RIGHT:
                 chain = chain * np.array([-1.0, 1.0, 1.0])
             for word, p in zip(words, chain):
@@ -88,6 +90,7 @@ def place_locators(creature: CreatureParams, namer: Namer) -> Locators:
                 pos[JointKey(word, k + 1, side)] = mirrored[k]
     if creature.has_rear_antennae:
         chain = _rear_antenna_chain(creature)
+        chain[:, 0] -= (1.0 - taper[-1]) * chain[0, 0]
         for side in (Side.LEFT, Side.RIGHT):
             for k, p in enumerate(chain * np.array([side.sign, 1.0, 1.0])):
                 pos[JointKey("rear_antenna", k + 1, side)] = p
