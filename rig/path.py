@@ -45,13 +45,14 @@ def _gauss_legendre(order: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 _GAUSS_10 = _gauss_legendre(10)  # builds the table
-_GAUSS_NEWTON = _gauss_legendre(6)  # inside one table interval, per query
-_NEWTON_STEPS = 2
+_GAUSS_NEWTON = _gauss_legendre(4)  # inside one table interval, per query
+_NEWTON_STEPS = 1
 _TABLE_START_PER_SPAN = 8
 _TABLE_TOLERANCE = 1e-15  # relative to the path length, per table interval
-_GUESS_TOLERANCE = 1e-9  # relative to a table interval's length
-_WALK_MIN_STEP = 1.0 / 8.0  # of the chord, while bracketing in chord_back
+_GUESS_TOLERANCE = 1e-7  # relative to a table interval's length
 _CHORD_TOLERANCE = 1e-14  # relative to the chord
+_CHORD_MAX_STEPS = 10000
+_CURVATURE_MARGIN = 1.01  # on the sampled largest curvature, in chord_back's steps
 
 
 # ---------------------------------------------------------------- input
@@ -128,7 +129,7 @@ def _refuse_cusps(points: np.ndarray, index: np.ndarray, closed: bool) -> None:
             f"the path reverses on the spot here (turns {turn:.2f} deg, more than "
             f"{CUSP_TURN_DEG:g}); a cusp has no heading: move this point or add one "
             "beside it to make a turn",
-            tuple(points[i]),
+            points[i].tolist(),
         )
 
 
@@ -146,8 +147,8 @@ def _catmull_rom_coefficients(points: np.ndarray, closed: bool) -> np.ndarray:
 
     Returns
     -------
-    coef : array, shape (S, 4, 3)
-        Span ``i`` is ``coef[i, 0] + coef[i, 1] u + coef[i, 2] u^2 + coef[i, 3] u^3``
+    coef : array, shape (4, S, 3)
+        Span ``i`` is ``coef[0, i] + coef[1, i] u + coef[2, i] u^2 + coef[3, i] u^3``
         for ``u`` in [0, 1], from control point ``i`` to ``i + 1`` (mod M if closed).
     """
     if closed:
@@ -155,42 +156,70 @@ def _catmull_rom_coefficients(points: np.ndarray, closed: bool) -> np.ndarray:
     else:
         ring = np.concatenate([2 * points[:1] - points[1:2], points, 2 * points[-1:] - points[-2:-1]])
     p0, p1, p2, p3 = (ring[k : len(ring) - 3 + k] for k in range(4))
-    dt01, dt12, dt23 = (np.sqrt(np.linalg.norm(b - a, axis=1))[:, None] for a, b in ((p0, p1), (p1, p2), (p2, p3)))
+    dt01, dt12, dt23 = (
+        np.sqrt(np.linalg.norm(b - a, axis=1))[:, None] for a, b in ((p0, p1), (p1, p2), (p2, p3))
+    )
     m1 = dt12 * ((p1 - p0) / dt01 - (p2 - p0) / (dt01 + dt12) + (p2 - p1) / dt12)
     m2 = dt12 * ((p2 - p1) / dt12 - (p3 - p1) / (dt12 + dt23) + (p3 - p2) / dt23)
-    return np.stack([p1, m1, 3 * (p2 - p1) - 2 * m1 - m2, 2 * (p1 - p2) + m1 + m2], axis=1)
+    return np.stack([p1, m1, 3 * (p2 - p1) - 2 * m1 - m2, 2 * (p1 - p2) + m1 + m2])
+
+
+def _speed_squared_coefficients(coef: np.ndarray) -> np.ndarray:
+    """Coefficients of ``|d point / du|^2``, a quartic in ``u`` per span.
+
+    Parameters
+    ----------
+    coef : array, shape (4, S, 3)
+
+    Returns
+    -------
+    q : array, shape (5, S)
+        ``|d point / du|^2 = q[0] + q[1] u + ... + q[4] u^4``.
+    """
+    b, c, d = coef[1], 2 * coef[2], 3 * coef[3]  # velocity = b + c u + d u^2
+
+    def dot(x, y):
+        return np.einsum("ij,ij->i", x, y)
+
+    return np.stack([dot(b, b), 2 * dot(b, c), dot(c, c) + 2 * dot(b, d), 2 * dot(c, d), dot(d, d)])
 
 
 def _position(c: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Spline points. ``c`` shape (..., 4, 3) of the spans, ``u`` shape (...) -> (..., 3)."""
-    u = u[..., None]
-    return c[..., 0, :] + u * (c[..., 1, :] + u * (c[..., 2, :] + u * c[..., 3, :]))
+    """Spline points. ``c`` shape (4, n, 3) of the spans, ``u`` shape (n,) -> (n, 3)."""
+    u = u[:, None]
+    return c[0] + u * (c[1] + u * (c[2] + u * c[3]))
 
 
 def _velocity(c: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Derivative by ``u``. ``c`` shape (..., 4, 3), ``u`` shape (...) -> (..., 3)."""
-    u = u[..., None]
-    return c[..., 1, :] + u * (2 * c[..., 2, :] + 3 * u * c[..., 3, :])
+    """Derivative by ``u``. ``c`` shape (4, n, 3), ``u`` shape (n,) -> (n, 3)."""
+    u = u[:, None]
+    return c[1] + u * (2 * c[2] + 3 * u * c[3])
 
 
 def _acceleration(c: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Second derivative by ``u``. ``c`` shape (..., 4, 3), ``u`` shape (...) -> (..., 3)."""
-    return 2 * c[..., 2, :] + 6 * u[..., None] * c[..., 3, :]
+    """Second derivative by ``u``. ``c`` shape (4, n, 3), ``u`` shape (n,) -> (n, 3)."""
+    return 2 * c[2] + 6 * u[:, None] * c[3]
 
 
-def _speed(c: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """``|d point / du|``. ``c`` shape (..., 4, 3), ``u`` shape (...) -> (...)."""
-    v = _velocity(c, u)
-    return np.sqrt(np.einsum("...i,...i->...", v, v))
+def _curvature(c: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Curvature in 1/m. ``c`` shape (4, n, 3), ``u`` shape (n,) -> (n,)."""
+    velocity = _velocity(c, u)
+    bend = np.cross(velocity, _acceleration(c, u))
+    return np.linalg.norm(bend, axis=-1) / np.linalg.norm(velocity, axis=-1) ** 3
 
 
-def _arc_length(c: np.ndarray, u0: np.ndarray, u1: np.ndarray, rule=_GAUSS_10) -> np.ndarray:
+def _speed(q: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``|d point / du|``. ``q`` shape (5, ...) broadcastable with ``u`` (...)."""
+    return np.sqrt(np.abs(q[0] + u * (q[1] + u * (q[2] + u * (q[3] + u * q[4])))))
+
+
+def _arc_length(q: np.ndarray, u0: np.ndarray, u1: np.ndarray, rule=_GAUSS_10) -> np.ndarray:
     """Arc length between ``u0`` and ``u1`` by a Gauss-Legendre rule.
 
     Parameters
     ----------
-    c : array, shape (n, 4, 3)
-        Coefficients of the span of each interval.
+    q : array, shape (5, n)
+        Speed-squared coefficients of the span of each interval.
     u0, u1 : arrays, shape (n,)
     rule : (nodes, weights) on [0, 1]
 
@@ -200,14 +229,7 @@ def _arc_length(c: np.ndarray, u0: np.ndarray, u1: np.ndarray, rule=_GAUSS_10) -
     """
     nodes, weights = rule
     u = u0[:, None] + (u1 - u0)[:, None] * nodes
-    return (u1 - u0) * (_speed(c[:, None], u) @ weights)
-
-
-def _curvature(c: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Curvature in 1/m. ``c`` shape (..., 4, 3), ``u`` shape (...) -> (...)."""
-    velocity = _velocity(c, u)
-    bend = np.cross(velocity, _acceleration(c, u))
-    return np.linalg.norm(bend, axis=-1) / np.linalg.norm(velocity, axis=-1) ** 3
+    return (u1 - u0) * (_speed(q[:, :, None], u) @ weights)
 
 
 def _hermite_guess(u0, u1, h, v0, v1, x) -> np.ndarray:
@@ -232,7 +254,7 @@ def _hermite_guess(u0, u1, h, v0, v1, x) -> np.ndarray:
     return np.clip(u0 + x * x * (3 - 2 * x) * (u1 - u0) + cross, u0, u1)
 
 
-def _is_rough(c, u0, u1, tolerance: float) -> np.ndarray:
+def _is_rough(q, u0, u1, tolerance: float) -> np.ndarray:
     """Which intervals need halving before the table is exact.
 
     An interval is rough when its Gauss-Legendre length differs from the sum
@@ -242,7 +264,7 @@ def _is_rough(c, u0, u1, tolerance: float) -> np.ndarray:
 
     Parameters
     ----------
-    c : array, shape (n, 4, 3)
+    q : array, shape (5, n)
     u0, u1 : arrays, shape (n,)
 
     Returns
@@ -250,14 +272,14 @@ def _is_rough(c, u0, u1, tolerance: float) -> np.ndarray:
     array of bool, shape (n,)
     """
     mid = 0.5 * (u0 + u1)
-    whole = _arc_length(c, u0, u1)
-    halves = _arc_length(c, u0, mid) + _arc_length(c, mid, u1)
-    guess = _hermite_guess(u0, u1, halves, _speed(c, u0), _speed(c, u1), np.full_like(u0, 0.5))
-    miss = np.abs(_arc_length(c, u0, guess) - 0.5 * halves)
+    whole = _arc_length(q, u0, u1)
+    halves = _arc_length(q, u0, mid) + _arc_length(q, mid, u1)
+    guess = _hermite_guess(u0, u1, halves, _speed(q, u0), _speed(q, u1), np.full_like(u0, 0.5))
+    miss = np.abs(_arc_length(q, u0, guess) - 0.5 * halves)
     return (np.abs(whole - halves) > tolerance) | (miss > _GUESS_TOLERANCE * halves)
 
 
-def _arc_length_table(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _arc_length_table(q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Intervals of the spline parameter whose arc lengths are exact to rounding.
 
     Starts with ``_TABLE_START_PER_SPAN`` intervals per span and halves every
@@ -265,7 +287,8 @@ def _arc_length_table(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
 
     Parameters
     ----------
-    coef : array, shape (S, 4, 3)
+    q : array, shape (5, S)
+        Speed-squared coefficients of each span.
 
     Returns
     -------
@@ -274,14 +297,14 @@ def _arc_length_table(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     s : array, shape (M + 1,)
         Arc length at the start of each interval, and the total length last.
     """
-    n = _TABLE_START_PER_SPAN
-    span = np.repeat(np.arange(len(coef)), n)
-    u0 = np.tile(np.arange(n) / n, len(coef))
+    n, spans = _TABLE_START_PER_SPAN, q.shape[1]
+    span = np.repeat(np.arange(spans), n)
+    u0 = np.tile(np.arange(n) / n, spans)
     u1 = u0 + 1.0 / n
-    tolerance = _TABLE_TOLERANCE * _arc_length(coef[span], u0, u1).sum()
+    tolerance = _TABLE_TOLERANCE * _arc_length(q[:, span], u0, u1).sum()
     done = []
     for _ in range(40):
-        rough = _is_rough(coef[span], u0, u1, tolerance)
+        rough = _is_rough(q[:, span], u0, u1, tolerance)
         done.append((span[~rough], u0[~rough], u1[~rough]))
         if not rough.any():
             break
@@ -291,8 +314,35 @@ def _arc_length_table(coef: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     span, u0, u1 = (np.concatenate(column) for column in zip(*done))
     order = np.lexsort((u0, span))
     span, u0, u1 = span[order], u0[order], u1[order]
-    lengths = _arc_length(coef[span], u0, u1)
+    lengths = _arc_length(q[:, span], u0, u1)
     return span, u0, u1, np.concatenate([[0.0], np.cumsum(lengths)])
+
+
+def _min_turn_radius(coef, span, u0, u1) -> float:
+    """Smallest radius of curvature over table intervals ``[u0, u1]`` of spans ``span``.
+
+    Parameters
+    ----------
+    coef : array, shape (4, S, 3)
+    span, u0, u1 : arrays, shape (M,)
+
+    Returns
+    -------
+    float
+        In metres; inf where the curvature is zero everywhere.
+    """
+    fractions = np.linspace(0.0, 1.0, 5)
+    u = (u0[:, None] + (u1 - u0)[:, None] * fractions).ravel()
+    samples = np.repeat(span, len(fractions))
+    kappa = _curvature(coef[:, samples], u)
+    i = np.argmax(kappa)
+    c, k = coef[:, samples[i : i + 1]], i // len(fractions)
+    best = minimize_scalar(
+        lambda x: -_curvature(c, np.array([x]))[0],
+        bounds=(u0[k], u1[k]), method="bounded", options={"xatol": 1e-12},
+    )
+    peak = max(kappa[i], -best.fun)
+    return float(1.0 / peak) if peak > 0 else np.inf
 
 
 # ---------------------------------------------------------------- path
@@ -317,7 +367,8 @@ class GroundPath:
         the spot (cusp), or a slope steeper than ``MAX_SLOPE_DEG``.
     """
 
-    __slots__ = ("_points", "_closed", "_coef", "_span", "_u0", "_u1", "_s", "_v0", "_v1", "_knots")
+    __slots__ = ("_points", "_closed", "_coef", "_q", "_span", "_u0", "_u1", "_s", "_v0", "_v1", "_knots",
+                 "_min_radius")
 
     def __init__(self, points, closed: bool = False):
         points = np.asarray(points, dtype=float)
@@ -325,7 +376,7 @@ class GroundPath:
             raise RigInputError(POINTS_KEY, f"expected shape (N, 3), got {points.shape}")
         bad = np.flatnonzero(~np.isfinite(points).all(axis=1))
         if bad.size:
-            raise RigInputError(POINTS_KEY + (int(bad[0]),), "must be finite", tuple(points[bad[0]]))
+            raise RigInputError(POINTS_KEY + (int(bad[0]),), "must be finite", points[bad[0]].tolist())
         index = _distinct_points(points, closed)
         needed = 3 if closed else 2
         if len(index) < needed:
@@ -339,13 +390,15 @@ class GroundPath:
         self._points = distinct
         self._closed = bool(closed)
         self._coef = _catmull_rom_coefficients(distinct, closed)
-        self._span, self._u0, self._u1, self._s = _arc_length_table(self._coef)
-        self._v0 = _speed(self._coef[self._span], self._u0)
-        self._v1 = _speed(self._coef[self._span], self._u1)
-        starts = np.searchsorted(self._span, np.arange(len(self._coef)))
+        self._q = _speed_squared_coefficients(self._coef)
+        self._span, self._u0, self._u1, self._s = _arc_length_table(self._q)
+        self._v0 = _speed(self._q[:, self._span], self._u0)
+        self._v1 = _speed(self._q[:, self._span], self._u1)
+        starts = np.searchsorted(self._span, np.arange(self._q.shape[1]))
         self._knots = self._s[starts] if closed else np.append(self._s[starts], self.length)
         self._refuse_steep_slopes(index)
-        for array in (self._points, self._coef, self._s, self._knots):
+        self._min_radius = _min_turn_radius(self._coef, self._span, self._u0, self._u1)
+        for array in (self._points, self._coef, self._q, self._s, self._knots):
             array.setflags(write=False)
 
     @classmethod
@@ -357,7 +410,7 @@ class GroundPath:
         mid = 0.5 * (self._u0 + self._u1)
         u = np.concatenate([self._u0, mid])
         span = np.concatenate([self._span, self._span])
-        velocity = _velocity(self._coef[span], u)
+        velocity = _velocity(self._coef[:, span], u)
         rise = np.abs(velocity[:, 1]) / np.linalg.norm(velocity, axis=1)
         steepest = np.argmax(rise)
         if rise[steepest] > np.sin(np.radians(MAX_SLOPE_DEG)):
@@ -404,18 +457,18 @@ class GroundPath:
 
         Returns
         -------
-        c : array, shape (n, 4, 3)
+        c : array, shape (4, n, 3)
             Coefficients of the span holding each ``s``.
         u : array, shape (n,)
         """
         k = np.clip(np.searchsorted(self._s, s, side="right") - 1, 0, len(self._span) - 1)
-        c, u0, u1, s0 = self._coef[self._span[k]], self._u0[k], self._u1[k], self._s[k]
-        h = self._s[k + 1] - s0
+        span, u0, u1, s0 = self._span[k], self._u0[k], self._u1[k], self._s[k]
+        q, h = np.take(self._q, span, axis=1), self._s[k + 1] - s0
         u = _hermite_guess(u0, u1, h, self._v0[k], self._v1[k], (s - s0) / h)
         for _ in range(_NEWTON_STEPS):
-            error = s0 + _arc_length(c, u0, u, _GAUSS_NEWTON) - s
-            u = np.clip(u - error / _speed(c, u), u0, u1)
-        return c, u
+            error = s0 + _arc_length(q, u0, u, _GAUSS_NEWTON) - s
+            u = np.clip(u - error / _speed(q, u), u0, u1)
+        return np.take(self._coef, span, axis=1), u
 
     def _on_path(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Split ``s`` into a point on the path and a distance beyond its ends.
@@ -488,22 +541,10 @@ class GroundPath:
     def min_turn_radius(self) -> float:
         """Smallest radius of curvature of the path in metres (inf if straight).
 
-        Curvature is sampled at 8 points per table interval, then its largest
-        sample is refined by a bounded scalar search.
+        Curvature is sampled at 5 points per table interval, and its largest
+        sample refined by a bounded scalar search within that interval.
         """
-        fractions = np.linspace(0.0, 1.0, 9)
-        u = self._u0[:, None] + (self._u1 - self._u0)[:, None] * fractions
-        c = self._coef[self._span][:, None]
-        kappa = _curvature(c, u)
-        k, j = np.unravel_index(np.argmax(kappa), kappa.shape)
-        step = (self._u1[k] - self._u0[k]) / 8
-        lo, hi = max(u[k, j] - step, self._u0[k]), min(u[k, j] + step, self._u1[k])
-        best = minimize_scalar(
-            lambda x: -_curvature(c[k], np.array([x]))[0],
-            bounds=(lo, hi), method="bounded", options={"xatol": 1e-12},
-        )
-        peak = max(kappa[k, j], -best.fun)
-        return float(1.0 / peak) if peak > 0 else np.inf
+        return self._min_radius
 
     # ------------------------------------------------------------ chords
 
@@ -515,6 +556,12 @@ class GroundPath:
         how a rigid bone of length ``chord`` lies on the path. The walk goes on
         into the straight extension before an open path's start; on a closed
         path ``s2`` may be below 0 (wrap it yourself if needed).
+
+        The walk never steps over a crossing: with ``g(sigma)`` the squared
+        distance to ``point(s - sigma)``, ``g'' <= 2 (1 + chord * kappa_max)``
+        while the point is nearer than ``chord``, so the root of that quadratic
+        bound is a safe step. Those steps converge quadratically onto the
+        first crossing, from below, however tight the path's hairpins.
 
         Parameters
         ----------
@@ -534,87 +581,46 @@ class GroundPath:
         """
         s, chord = np.broadcast_arrays(np.asarray(s, dtype=float), np.asarray(chord, dtype=float))
         shape = s.shape
-        s, chord = s.ravel().copy(), chord.ravel().copy()
+        s, chord = s.ravel(), chord.ravel()
         if not (chord > 0).all():
             raise ValueError(f"chord_back: chords must be positive, got {chord[~(chord > 0)][0]}")
         origin = self._point_and_tangent(s)[0]
-        below, above = self._bracket_back(s, chord, origin)
-        return (s - self._refine_back(s, chord, origin, below, above)).reshape(shape)
-
-    def _distance_back(self, s, sigma, origin):
-        """Distance from ``origin`` to ``point(s - sigma)`` and its derivative by sigma.
-
-        Parameters
-        ----------
-        s, sigma : arrays, shape (n,)
-        origin : array, shape (n, 3)
-
-        Returns
-        -------
-        distance, slope : arrays, shape (n,)
-        """
-        p, t = self._point_and_tangent(s - sigma)
-        offset = p - origin
-        distance = np.linalg.norm(offset, axis=1)
-        slope = -np.einsum("ij,ij->i", offset, t) / np.maximum(distance, 1e-300)
-        return distance, slope
-
-    def _bracket_back(self, s, chord, origin):
-        """Distances back from ``s`` that bracket the first chord crossing.
-
-        The distance to ``point(s - sigma)`` grows at most as fast as sigma,
-        so a step of ``chord - distance`` cannot jump over a crossing; the
-        step is at least ``_WALK_MIN_STEP * chord``.
-
-        Returns
-        -------
-        below, above : arrays, shape (n,)
-            ``distance(below) < chord <= distance(above)``.
-        """
-        below = np.zeros_like(s)
-        above = chord.copy()
+        bend = 1.0 + chord * _CURVATURE_MARGIN / self._min_radius
+        sigma = np.zeros_like(s)
         todo = np.arange(len(s))
-        limit = self.length + chord if self._closed else np.inf
-        while todo.size:
-            distance, _ = self._distance_back(s[todo], above[todo], origin[todo])
-            short = distance < chord[todo]
-            todo = todo[short]
-            if not todo.size:
-                break
-            below[todo] = above[todo]
-            step = np.maximum(chord[todo] - distance[short], _WALK_MIN_STEP * chord[todo])
-            above[todo] += step
-            lapped = above[todo] > limit[todo] if self._closed else np.zeros(todo.size, bool)
-            if lapped.any():
-                i = todo[np.argmax(lapped)]
+        for _ in range(_CHORD_MAX_STEPS):
+            step = self._safe_step_back(s[todo] - sigma[todo], origin[todo], chord[todo], bend[todo])
+            moving = step > 4 * np.finfo(float).eps * (np.abs(s[todo]) + sigma[todo])
+            sigma[todo] += step
+            todo = todo[moving]
+            if self._closed and todo.size and (sigma[todo] > self.length).any():
+                i = todo[np.argmax(sigma[todo] > self.length)]
                 raise ValueError(
                     f"chord_back: no point of the closed path lies {chord[i]} m from s = {s[i]}"
                 )
-        return below, above
+            if not todo.size:
+                break
+        return (s - sigma).reshape(shape)
 
-    def _refine_back(self, s, chord, origin, below, above):
-        """Root of ``distance(sigma) = chord`` in each bracket: Newton, kept inside by bisection.
+    def _safe_step_back(self, s, origin, chord, bend) -> np.ndarray:
+        """Longest step back from ``s`` that cannot pass a point ``chord`` from ``origin``.
+
+        Parameters
+        ----------
+        s : array, shape (n,)
+            Current arc lengths of the walk.
+        origin : array, shape (n, 3)
+        chord, bend : arrays, shape (n,)
+            ``bend`` bounds half the second derivative of the squared distance.
 
         Returns
         -------
-        sigma : array, shape (n,)
+        step : array, shape (n,)
+            Zero where ``point(s)`` is already ``chord`` (to ``_CHORD_TOLERANCE``) away.
         """
-        sigma = above.copy()
-        todo = np.arange(len(s))
-        for _ in range(100):
-            distance, slope = self._distance_back(s[todo], sigma[todo], origin[todo])
-            excess = distance - chord[todo]
-            done = np.abs(excess) <= _CHORD_TOLERANCE * chord[todo]
-            long = excess > 0
-            above[todo[long]] = sigma[todo[long]]
-            below[todo[~long]] = sigma[todo[~long]]
-            lo, hi = below[todo], above[todo]
-            newton = sigma[todo] - excess / np.where(slope > 0, slope, np.nan)
-            inside = (newton > lo) & (newton < hi)
-            guess = np.where(inside, newton, 0.5 * (lo + hi))
-            stuck = (guess == lo) | (guess == hi)
-            sigma[todo[~done]] = guess[~done]
-            todo = todo[~(done | stuck)]
-            if not todo.size:
-                break
-        return sigma
+        p, t = self._point_and_tangent(s)
+        offset = p - origin
+        gap = chord**2 - np.einsum("ij,ij->i", offset, offset)
+        rise = -2 * np.einsum("ij,ij->i", offset, t)
+        step = 2 * gap / (rise + np.sqrt(rise**2 + 4 * bend * np.maximum(gap, 0.0)))
+        return np.where(gap > 2 * _CHORD_TOLERANCE * chord**2, step, 0.0)
