@@ -345,7 +345,6 @@ class Renderer:
         self._mi = mi
         self.spp = spp
         self.aov_spp = aov_spp
-        self.mesh_keys = [k for k, v in scene.items() if isinstance(v, dict) and v.get("type") == MESH_TYPE]
         self.scene = mi.load_dict(_to_mitsuba(scene, mi), optimize=False)
         self.params = mi.traverse(self.scene)
         sensors = {s.id(): s for s in self.scene.sensors()}
@@ -353,10 +352,6 @@ class Renderer:
         self._aov = mi.load_dict({"type": "aov", "aovs": "dd:depth,nn:sh_normal,aa:albedo"})
         self._ids = mi.load_dict({"type": "aov", "aovs": "uv:uv"})
         self._pending_update = 0.0
-
-    @property
-    def variant(self) -> str:
-        return self._mi.variant()
 
     def set_mesh(self, key: str, positions: np.ndarray, normals: np.ndarray) -> None:
         """Give mesh ``key`` new vertex positions and normals (applied at the next render).

@@ -196,7 +196,7 @@ def camera_path(
             offset = np.asarray(camera.offset, dtype=float)
         else:
             direction = TRACK_DIRECTION / np.linalg.norm(TRACK_DIRECTION)
-            offset = direction * framing_distance(0.36 * body_length, camera.fov, aspect)
+            offset = direction * framing_distance(0.3 * body_length, camera.fov, aspect)
         return track_camera(centres, offset, camera.smoothing * fps)
     if camera.mode is CameraMode.FIXED:
         lo, hi = positions.reshape(-1, 3).min(0), positions.reshape(-1, 3).max(0)

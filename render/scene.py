@@ -78,14 +78,6 @@ def _scaled(color, strength: float) -> dict:
     return {"type": "rgb", "value": [float(c) * strength for c in color]}
 
 
-def _translate_scale(center: np.ndarray, scale: float) -> list[list[float]]:
-    """4x4 row-major matrix: scale uniformly, then translate to ``center``."""
-    m = np.eye(4) * scale
-    m[3, 3] = 1.0
-    m[:3, 3] = center
-    return m.tolist()
-
-
 def _lights(light: LightParams, center: np.ndarray) -> dict:
     """Uniform sky plus a sun disc of ``sun_angle`` degrees; sun irradiance is ``sun_strength``."""
     half = math.radians(light.sun_angle) / 2
