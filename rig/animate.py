@@ -82,14 +82,25 @@ def walk(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, f
 
     solved = solve_legs(chains, world[:, chains.hip_parent], targets)
     _warn_out_of_reach(rig, solved.overreach, frames[0])
-    legs, knee = rig.legs, solved.knee
-    world[..., :3, :3][:, legs[:, :knee]] = solved.proximal[:, :, None]
-    world[..., :3, :3][:, legs[:, knee:]] = solved.distal[:, :, None]
-    world[..., :3, 3][:, legs] = solved.positions
+    leg_world = _leg_view(world, rig.legs)
+    leg_world[:, :, : solved.knee, :3, :3] = solved.proximal[:, :, None]
+    leg_world[:, :, solved.knee :, :3, :3] = solved.distal[:, :, None]
+    leg_world[..., :3, 3] = solved.positions
+    if not np.shares_memory(leg_world, world):
+        world[:, rig.legs] = leg_world
 
-    _ride_rigidly(rig, world, solved=np.concatenate([[0], rig.spine, legs.ravel()]))
+    _ride_rigidly(rig, world, solved=np.concatenate([[0], rig.spine, rig.legs.ravel()]))
     pose = Pose(world=world, contact=contact, fps=float(fps), frame_start=int(frames[0]))
     return Walk(pose, path, gait, s_head, spine_arc, phase, targets)
+
+
+def _leg_view(world: np.ndarray, legs: np.ndarray) -> np.ndarray:
+    """The leg joints of ``world`` as (F, L, K+1, 4, 4): a view when the rig
+    stores its legs contiguously (as ``build_rig`` does), else a copy."""
+    first = int(legs.flat[0]) if legs.size else 0
+    if np.array_equal(legs.ravel(), np.arange(first, first + legs.size)):
+        return world[:, first : first + legs.size].reshape(world.shape[0], *legs.shape, 4, 4)
+    return world[:, legs]
 
 
 def _check_turns(path: GroundPath, creature: CreatureParams) -> None:
@@ -107,8 +118,7 @@ def _check_turns(path: GroundPath, creature: CreatureParams) -> None:
 def _root_world(path: GroundPath, s_head: np.ndarray) -> np.ndarray:
     """The root: on the ground under the head tip, facing along the path. (F, 4, 4)."""
     out = np.tile(np.eye(4), (len(s_head), 1, 1))
-    out[:, :3, :3] = path.frame(s_head)
-    out[:, :3, 3] = path.point(s_head)
+    out[:, :3, 3], out[:, :3, :3] = path.point_and_frame(s_head)
     return out
 
 
@@ -137,8 +147,8 @@ def _foot_targets(rig: Rig, path: GroundPath, gait: Gait, phase: np.ndarray, off
         """Foothold of cycle ``n`` (L, C) of each leg, shape (L, C, 3)."""
         s_mid = (n + 1.0 - gait.duty_factor / 2 - offsets[:, None]) * gait.stride  # head at mid-stance
         s_foot = s_mid + foot_rest[:, 2, None]
-        left = path.frame(s_foot)[..., :, 0]
-        return path.point(s_foot) + left * foot_rest[:, 0, None, None]
+        point, frame = path.point_and_frame(s_foot)
+        return point + frame[..., :, 0] * foot_rest[:, 0, None, None]
 
     # footholds change once per cycle: evaluate each (leg, cycle) once
     first = np.floor(phase.min(axis=0)).astype(int) - 1  # (L,)

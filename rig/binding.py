@@ -42,12 +42,13 @@ def build_rig(creature: CreatureParams) -> Rig:
     """
     namer = Namer(creature.naming, creature.name)
     loc = place_locators(creature, namer)
+    slots = {(s.pair, s.side): s for s in loc.legs}
     keys = list(loc.positions)
     names = namer.unique_names(keys, "joint")
     index = {k: i for i, k in enumerate(keys)}
     n_seg = creature.segments
 
-    parents = np.array([index[p] if (p := _parent(k, loc, n_seg)) is not None else -1 for k in keys])
+    parents = np.array([index[p] if (p := _parent(k, loc, slots, n_seg)) is not None else -1 for k in keys])
     bone_child = np.full(len(keys), -1)
     for j, k in enumerate(keys):
         child = _bone_child(k, loc, n_seg)
@@ -71,7 +72,7 @@ def build_rig(creature: CreatureParams) -> Rig:
         rest_world=rest_world,
         parts=tuple(_part(k) for k in keys),
         sides=tuple(k.side for k in keys),
-        segments=np.array([_segment(k, loc, n_seg) for k in keys]),
+        segments=np.array([_segment(k, loc, slots, n_seg) for k in keys]),
         spine=spine,
         legs=legs,
         leg_side=np.array([s.side.sign for s in loc.legs], dtype=int),
@@ -86,11 +87,7 @@ def _part(key: JointKey) -> Part:
     return _PART_OF_WORD.get(key.word, Part.LEG)
 
 
-def _leg_slot(key: JointKey, loc: Locators):
-    return next(s for s in loc.legs if s.pair == key.index and s.side is key.side)
-
-
-def _parent(key: JointKey, loc: Locators, n_seg: int):
+def _parent(key: JointKey, loc: Locators, slots: dict, n_seg: int):
     C = Side.CENTER
     w = key.word
     if w == "root":
@@ -111,7 +108,7 @@ def _parent(key: JointKey, loc: Locators, n_seg: int):
     words = loc.leg_words
     k = words.index(w)
     if k == 0:
-        return JointKey("spine", _leg_slot(key, loc).segment, C)
+        return JointKey("spine", slots[key.index, key.side].segment, C)
     return key._replace(word=words[k - 1])
 
 
@@ -129,7 +126,7 @@ def _bone_child(key: JointKey, loc: Locators, n_seg: int):
     return None  # root, end, foot tips
 
 
-def _segment(key: JointKey, loc: Locators, n_seg: int) -> int:
+def _segment(key: JointKey, loc: Locators, slots: dict, n_seg: int) -> int:
     if key.word == "spine":
         return key.index
     if key.word == "end":
@@ -137,5 +134,5 @@ def _segment(key: JointKey, loc: Locators, n_seg: int) -> int:
     if key.word == "rear_antenna":
         return n_seg
     if key.word in loc.leg_words:
-        return _leg_slot(key, loc).segment
+        return slots[key.index, key.side].segment
     return 0

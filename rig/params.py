@@ -29,6 +29,14 @@ __all__ = [
     "GaitParams",
     "MotionParams",
     "LEG_JOINT_WORDS",
+    "Interpolation",
+    "LimbMode",
+    "MasterAnchor",
+    "KeyParams",
+    "LimbModes",
+    "MasterParams",
+    "BlendRegion",
+    "BlendParams",
 ]
 
 
@@ -257,10 +265,95 @@ class GaitParams(Strict):
         return self
 
 
+class Interpolation(str, Enum):
+    """How a key's value goes on to the next key's."""
+
+    LINEAR = "linear"
+    SMOOTH = "smooth"  # ease in and out, no overshoot
+    STEP = "step"  # hold until the next key
+
+
+class LimbMode(str, Enum):
+    """Which chain drives a master limb: FK, IK, or a keyed blend (channel ``ik``)."""
+
+    FK = "fk"
+    IK = "ik"
+    BLEND = "blend"
+
+
+class MasterAnchor(str, Enum):
+    """Where the master rig's space sits before its root control moves it."""
+
+    WALK = "walk"  # on the walking rig's root, every frame
+    WORLD = "world"  # at the world origin (the rest layout)
+
+
+class KeyParams(Strict):
+    """One key: ``frame`` or ``time`` (seconds), a value, the interpolation to the next key."""
+
+    frame: Optional[float] = None
+    time: Optional[float] = None
+    value: Union[float, list[float]]
+    interpolation: Interpolation = Interpolation.SMOOTH
+
+    @model_validator(mode="after")
+    def _frame_or_time(self) -> "KeyParams":
+        if (self.frame is None) == (self.time is None):
+            raise ValueError("give either frame or time, not both and not neither")
+        return self
+
+
+class LimbModes(Strict):
+    legs: LimbMode = LimbMode.BLEND
+    spine: LimbMode = LimbMode.BLEND
+    mouthparts: LimbMode = LimbMode.BLEND  # maxillae and poison claws
+
+
+class MasterParams(Strict):
+    """``motion.master``: the animator's rig (thesis 5.5). See ``rig.master``."""
+
+    legs: int = Field(4, ge=1, le=400, description="master legs per side")
+    spine: int = Field(5, ge=2, le=402, description="master spine controls, head to end")
+    anchor: MasterAnchor = MasterAnchor.WALK
+    modes: LimbModes = LimbModes()
+    keys: dict[str, dict[str, Annotated[list[KeyParams], Field(min_length=1)]]] = {}
+
+
+def _weight_in_range(weight):
+    values = [weight] if isinstance(weight, (int, float)) else [k.value for k in weight]
+    for v in values:
+        if not isinstance(v, (int, float)) or not 0.0 <= v <= 1.0:
+            raise ValueError(f"a blend weight is one number from 0 (walking rig) to 1 (master rig), got {v!r}")
+    return weight
+
+
+BlendWeight = Union[float, Annotated[list[KeyParams], Field(min_length=1)]]
+
+
+class BlendRegion(Strict):
+    """Trunk segments ``[first, last]`` (0: head and its appendages) with their own weight."""
+
+    segments: tuple[Annotated[int, Field(ge=0)], Annotated[int, Field(ge=0)]]
+    weight: BlendWeight
+
+    _weight = field_validator("weight")(_weight_in_range)
+
+
+class BlendParams(Strict):
+    """``motion.blend``: 0 walking rig, 1 master rig, keyed; regions override. See ``rig.blend``."""
+
+    weight: BlendWeight = 1.0
+    regions: list[BlendRegion] = []
+
+    _weight = field_validator("weight")(_weight_in_range)
+
+
 class MotionParams(Strict):
     path: PathParams = PathParams()
     speed: Union[float, SpeedKeys] = 0.02
     gait: GaitParams = GaitParams()
+    master: Optional[MasterParams] = None
+    blend: Optional[BlendParams] = None
 
     @field_validator("speed")
     @classmethod

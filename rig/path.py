@@ -345,6 +345,13 @@ def _min_turn_radius(coef, span, u0, u1) -> float:
     return float(1.0 / peak) if peak > 0 else np.inf
 
 
+def _frame_from_tangent(forward: np.ndarray) -> np.ndarray:
+    """Columns (left, up, forward) with up = world Y made orthogonal, (..., 3) -> (..., 3, 3)."""
+    up = np.array([0.0, 1.0, 0.0]) - forward[..., 1:2] * forward
+    up /= np.linalg.norm(up, axis=-1, keepdims=True)
+    return np.stack([np.cross(up, forward), up, forward], axis=-1)
+
+
 # ---------------------------------------------------------------- path
 
 
@@ -526,10 +533,13 @@ class GroundPath:
             Columns ``(left, up, forward)``, right-handed: ``forward`` is the
             tangent, ``up`` is world +Y made orthogonal to it, ``left = up x forward``.
         """
-        forward = self.tangent(s)
-        up = np.array([0.0, 1.0, 0.0]) - forward[..., 1:2] * forward
-        up /= np.linalg.norm(up, axis=-1, keepdims=True)
-        return np.stack([np.cross(up, forward), up, forward], axis=-1)
+        return _frame_from_tangent(self.tangent(s))
+
+    def point_and_frame(self, s) -> tuple[np.ndarray, np.ndarray]:
+        """``point(s)`` and ``frame(s)`` in one evaluation, shapes (..., 3), (..., 3, 3)."""
+        s = np.asarray(s, dtype=float)
+        point, tangent = self._point_and_tangent(s.ravel())
+        return point.reshape(s.shape + (3,)), _frame_from_tangent(tangent).reshape(s.shape + (3, 3))
 
     def curvature(self, s) -> np.ndarray:
         """Curvature ``|d tangent / ds|`` in 1/m, shape (...) -> (...); 0 beyond the ends."""
