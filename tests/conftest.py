@@ -1,0 +1,39 @@
+"""Shared test options: ``--generate-ref`` and ``--render-variant`` for the image-diff tests.
+
+``pytest --generate-ref`` renders the golden shots and (over)writes their
+references in ``tests/golden/<variant>/``; nothing else ever writes there.
+``--render-variant`` picks the Mitsuba variant the golden shots render with
+(default ``auto``: ``llvm_ad_rgb`` where a libLLVM works, else ``scalar_rgb``).
+"""
+
+from __future__ import annotations
+
+import pytest
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    group = parser.getgroup("myriapod")
+    group.addoption(
+        "--generate-ref",
+        action="store_true",
+        default=False,
+        help="render the golden shots and overwrite their reference images in tests/golden/<variant>/",
+    )
+    group.addoption(
+        "--render-variant",
+        choices=("auto", "llvm_ad_rgb", "scalar_rgb"),
+        default="auto",
+        help="Mitsuba variant of the golden shots (default: auto)",
+    )
+
+
+@pytest.fixture(scope="session")
+def generate_ref(request: pytest.FixtureRequest) -> bool:
+    """True when references are to be written instead of compared."""
+    return bool(request.config.getoption("--generate-ref"))
+
+
+@pytest.fixture(scope="session")
+def render_variant(request: pytest.FixtureRequest) -> str:
+    """The Mitsuba variant the golden shots render with, as the user asked for it."""
+    return str(request.config.getoption("--render-variant"))
