@@ -7,7 +7,7 @@ creature:
   length: 0.12
 motion:
   path: {points: [[0.0, 0.0], [0.05, 0.12], [-0.05, 0.26], [0.0, 0.4]], closed: false}
-  speed: 0.02
+  speed: 0.008              # m/s: slow enough that every swing spans several frames
   gait: {duty_factor: 0.7, wave: direct}
 camera: {mode: track}
 render:
