@@ -596,7 +596,10 @@ class GroundPath:
             raise ValueError(f"chord_back: chords must be positive, got {chord[~(chord > 0)][0]}")
         origin = self._point_and_tangent(s)[0]
         bend = 1.0 + chord * _CURVATURE_MARGIN / self._min_radius
-        sigma = np.zeros_like(s)
+        # Start one chord back: a point at arc distance sigma is at most sigma
+        # away, so no crossing lies nearer, and on gentle curves this is
+        # already within a hair of the answer.
+        sigma = chord.copy()
         todo = np.arange(len(s))
         for _ in range(_CHORD_MAX_STEPS):
             step = self._safe_step_back(s[todo] - sigma[todo], origin[todo], chord[todo], bend[todo])
