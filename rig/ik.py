@@ -119,8 +119,8 @@ def solve_legs(legs: LegChains, spine_world: np.ndarray, targets: np.ndarray) ->
     targets : array, shape (F, L, 3); world foot targets
     """
     R_body = spine_world[..., :3, :3]
-    hip = spine_world[..., :3, 3] + np.sum(R_body * legs.hip_offset[None, :, None, :], -1)
-    t = np.sum(R_body * (targets - hip)[..., :, None], -2)  # target in the hip frame
+    hip = spine_world[..., :3, 3] + (R_body @ legs.hip_offset[:, :, None])[..., 0]
+    t = ((targets - hip)[..., None, :] @ R_body)[..., 0, :]  # target in the hip frame
 
     # 1. coxa yaw about the vertical: turn the rest leg plane onto the target
     r0 = legs.plane_r
