@@ -33,7 +33,9 @@ FRAMES = (1, 240)
 FPS = 24.0
 
 
-def run(creature: CreatureParams, motion: MotionParams) -> tuple[float, float, int]:
+def run(creature: CreatureParams, motion: MotionParams) -> tuple[float, float, float, int]:
+    """Build and solve once: (build s, solve s, CPU s of both, joint-frames)."""
+    c0 = time.process_time()
     t0 = time.perf_counter()
     rig = build_rig(creature)
     t1 = time.perf_counter()
@@ -41,23 +43,25 @@ def run(creature: CreatureParams, motion: MotionParams) -> tuple[float, float, i
         warnings.simplefilter("ignore")
         pose = animate(rig, creature, motion, FPS, FRAMES)
     t2 = time.perf_counter()
-    return t1 - t0, t2 - t1, rig.n_joints * pose.n_frames
+    return t1 - t0, t2 - t1, time.process_time() - c0, rig.n_joints * pose.n_frames
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
     args = parser.parse_args()
-    print(f"{'shot':24s} {'legs':>5s} {'build s':>8s} {'solve s':>8s} {'total s':>8s} {'joint-frames/s':>15s}")
+    print(f"{'shot':24s} {'legs':>5s} {'build s':>8s} {'solve s':>8s} {'total s':>8s} {'cpu s':>7s} {'joint-frames/s':>15s}")
     for name, (creature, motion) in SHOTS.items():
         runs = [run(creature, motion) for _ in range(args.repeat)]
         build = statistics.median(r[0] for r in runs)
         solve = statistics.median(r[1] for r in runs)
         total = statistics.median(r[0] + r[1] for r in runs)
-        jf = runs[0][2]
+        cpu = statistics.median(r[2] for r in runs)
+        jf = runs[0][3]
         legs = len(build_rig(creature).legs)
-        print(f"{name:24s} {legs:5d} {build:8.3f} {solve:8.3f} {total:8.3f} {jf / total:15.3e}")
-    print(f"(median of {args.repeat} runs, {FRAMES[1] - FRAMES[0] + 1} frames each; target: illacme_750_legs total < 1 s)")
+        print(f"{name:24s} {legs:5d} {build:8.3f} {solve:8.3f} {total:8.3f} {cpu:7.3f} {jf / total:15.3e}")
+    print(f"(median of {args.repeat} runs, {FRAMES[1] - FRAMES[0] + 1} frames each; target: illacme_750_legs total < 1 s;")
+    print(" cpu s is the process's CPU time: on a shared machine it shows what an idle one would take)")
 
 
 if __name__ == "__main__":
