@@ -52,6 +52,10 @@ class Walk:
 
 def animate(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, frames: tuple[int, int]) -> Pose:
     """Pose of every joint at every frame of ``frames`` (first, last inclusive)."""
+    if motion.master is not None or motion.blend is not None:
+        from .blend import animate_blended  # rig.blend imports walk from here
+
+        return animate_blended(rig, creature, motion, fps, frames)
     return walk(rig, creature, motion, fps, frames).pose
 
 

@@ -1,0 +1,165 @@
+"""The binding rig's pose from the walking rig, the master rig, or a keyed blend.
+
+Weight 0 is the walking rig, 1 the master rig, per joint and frame. Rotations
+blend as rotations: each joint's rotation relative to its parent is slerped
+between the two rigs; the pose is then rebuilt by forward kinematics from one
+anchor joint on the spine with the rest bone offsets, so every bone keeps its
+exact length whatever the weights. The anchor is the spine joint where the
+weighted disagreement of the two rigs over the shot is least: a body region
+held at weight 0 contains it, and that region follows the walking rig exactly.
+Frames where every joint has weight 0 (or 1) are the walking (master) pose as
+it is.
+
+Config (``motion.blend``; a weight is a number or keys like ``motion.master``)::
+
+    motion:
+      blend:
+        weight:                       # whole body, 0 walk .. 1 master
+          - {time: 1.8, value: 0}
+          - {time: 2.2, value: 1}
+          - {time: 4.0, value: 1}
+          - {time: 4.4, value: 0}
+        regions:                      # optional: trunk segments [first, last]
+          - {segments: [0, 6], weight: 1}   # 0 = head, antennae, mouthparts
+
+Later regions override earlier ones; joints outside every region take
+``weight``. Contact: a foot counts as planted where its weight is 0 and the
+walking rig plants it, or where its weight is 1 and it touches the ground.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import RigInputError
+from .keys import RigKeys, evaluate_keys
+from .master import MasterRig, slerp_matrices
+from .params import BlendParams, CreatureParams, MasterAnchor, MotionParams
+from .skeleton import Pose, Rig
+
+__all__ = ["joint_weights", "blend_poses", "animate_blended"]
+
+
+def joint_weights(rig: Rig, blend: BlendParams, frames: np.ndarray, fps: float) -> np.ndarray:
+    """Master-rig weight of every joint at every frame, shape (F, J).
+
+    Parameters
+    ----------
+    frames : array of int, shape (F,); frame numbers
+    """
+    top = int(rig.segments.max())
+    out = np.broadcast_to(_curve(blend.weight, frames, fps)[:, None], (len(frames), rig.n_joints)).copy()
+    for i, region in enumerate(blend.regions):
+        first, last = region.segments
+        if first > last or last > top:
+            raise RigInputError(
+                ("motion", "blend", "regions", i, "segments"),
+                f"need [first, last] with first <= last <= {top} (0 is the head)",
+                list(region.segments),
+            )
+        inside = (rig.segments >= first) & (rig.segments <= last)
+        out[:, inside] = _curve(region.weight, frames, fps)[:, None]
+    return out
+
+
+def _curve(weight, frames: np.ndarray, fps: float) -> np.ndarray:
+    if isinstance(weight, (int, float)):
+        return np.full(len(frames), float(weight))
+    return evaluate_keys(weight, fps, frames)
+
+
+def blend_poses(rig: Rig, walk: Pose, master: Pose, weights: np.ndarray) -> Pose:
+    """Blend two poses of ``rig`` joint by joint.
+
+    Parameters
+    ----------
+    walk, master : Pose; same frames, world transforms (F, J, 4, 4)
+    weights : array, shape (F, J); 0 takes ``walk``, 1 takes ``master``
+
+    Returns
+    -------
+    Pose; bone lengths are the rest lengths exactly
+    """
+    Ww, Wm = walk.world, master.world
+    if Ww.shape != Wm.shape or weights.shape != Ww.shape[:2]:
+        raise ValueError(f"walk {Ww.shape}, master {Wm.shape} and weights {weights.shape} must match")
+    w = np.clip(weights, 0.0, 1.0)
+    F = len(w)
+    anchor = _anchor(rig, Ww, Wm, w)
+    local = np.tile(rig.rest_local, (F, 1, 1, 1))
+    local[..., :3, :3] = slerp_matrices(_local_rotations(rig, Ww), _local_rotations(rig, Wm), w)
+
+    world = np.empty_like(Ww)
+    world[:, anchor, :3, :3] = slerp_matrices(Ww[:, anchor, :3, :3], Wm[:, anchor, :3, :3], w[:, anchor])
+    world[:, anchor, :3, 3] = Ww[:, anchor, :3, 3] + w[:, anchor, None] * (Wm[:, anchor, :3, 3] - Ww[:, anchor, :3, 3])
+    world[:, anchor, 3] = (0.0, 0.0, 0.0, 1.0)
+    done = np.zeros(rig.n_joints, dtype=bool)
+    done[anchor] = True
+    j = anchor
+    while rig.parents[j] >= 0:  # up from the anchor to the root
+        world[:, rig.parents[j]] = world[:, j] @ _inverse_rigid(local[:, j])
+        j = rig.parents[j]
+        done[j] = True
+    depth = _depth(rig.parents)
+    for level in range(1, depth.max() + 1):  # down to every other joint
+        js = np.flatnonzero((depth == level) & ~done)
+        if len(js):
+            world[:, js] = world[:, rig.parents[js]] @ local[:, js]
+
+    all_walk, all_master = (w == 0).all(axis=1), (w == 1).all(axis=1)
+    world[all_walk], world[all_master] = Ww[all_walk], Wm[all_master]
+    wf = w[:, rig.feet]
+    contact = np.where(wf == 0, walk.contact, np.where(wf == 1, master.contact, False))
+    return Pose(world=world, contact=contact, fps=walk.fps, frame_start=walk.frame_start)
+
+
+def _local_rotations(rig: Rig, world: np.ndarray) -> np.ndarray:
+    """Rotation of every joint relative to its parent (the root's: to world), (F, J, 3, 3)."""
+    R = world[..., :3, :3]
+    parent = np.where(rig.parents >= 0, rig.parents, np.arange(rig.n_joints))
+    out = np.swapaxes(R[:, parent], -1, -2) @ R
+    out[:, rig.parents < 0] = R[:, rig.parents < 0]
+    return out
+
+
+def _anchor(rig: Rig, Ww: np.ndarray, Wm: np.ndarray, w: np.ndarray) -> int:
+    """The spine joint where the two rigs, weighted, disagree least over the shot."""
+    gap = np.linalg.norm(Ww[:, rig.spine, :3, 3] - Wm[:, rig.spine, :3, 3], axis=-1)
+    return int(rig.spine[np.argmin(np.sum(w[:, rig.spine] * gap, axis=0))])
+
+
+def _inverse_rigid(M: np.ndarray) -> np.ndarray:
+    out = np.zeros_like(M)
+    Rt = np.swapaxes(M[..., :3, :3], -1, -2)
+    out[..., :3, :3] = Rt
+    out[..., :3, 3] = -np.einsum("...ij,...j->...i", Rt, M[..., :3, 3])
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def _depth(parents: np.ndarray) -> np.ndarray:
+    depth = np.zeros(len(parents), dtype=int)
+    for j, p in enumerate(parents):  # parents come before children
+        if p >= 0:
+            depth[j] = depth[p] + 1
+    return depth
+
+
+def animate_blended(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, frames: tuple[int, int]) -> Pose:
+    """The shot's pose when ``motion.master`` (and maybe ``motion.blend``) is given.
+
+    Without ``motion.blend`` the master rig drives the binding rig alone.
+    """
+    from .animate import walk  # animate() calls this function
+
+    if motion.master is None:
+        raise RigInputError(("motion", "blend"), "blending needs a master rig: add motion.master")
+    master = MasterRig.from_params(rig, creature, motion.master)
+    keys = RigKeys.from_params(master.controls, motion.master.keys, fps)
+    walked = walk(rig, creature, motion, fps, frames) if motion.blend or motion.master.anchor is MasterAnchor.WALK else None
+    anchor = walked.pose.world[:, np.flatnonzero(rig.parents < 0)[0]] if motion.master.anchor is MasterAnchor.WALK else None
+    posed = master.pose(keys, frames, fps, anchor)
+    if motion.blend is None:
+        return posed
+    numbers = np.arange(frames[0], frames[1] + 1)
+    return blend_poses(rig, walked.pose, posed, joint_weights(rig, motion.blend, numbers, fps))

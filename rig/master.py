@@ -1,0 +1,615 @@
+"""The master rig (thesis 5.5): a handful of keyed controls pose the whole creature.
+
+Controls (names from ``rig.naming``, kind ``control``; every value is an offset
+from rest, so an unkeyed rig stands in its rest pose):
+
+``Ctrl_Root_C_<creature>``
+    ``translate`` (3, m), ``rotate`` (3, degrees, x-y-z Euler): moves the whole
+    master space, which sits on the walking rig's root (``anchor: walk``) or
+    at the world origin (``anchor: world``).
+``Ctrl_Head_C_...``, ``Ctrl_Spine<i>_C_...``, ``Ctrl_End_C_...``
+    master spine controls (``spine`` of them, head to end). ``translate``
+    (3, m, master space) moves the knot of the IK spline; ``rotate`` (3,
+    degrees) turns the FK chain through the knots at this knot (everything
+    behind it follows); ``ik`` (1; 1 = IK, 0 = FK) blends the knot between the
+    two. The spine joints lie on a curve through the knots (the rest spine
+    plus a natural cubic spline of the knot offsets), each exactly its bone's
+    length behind the one before it.
+``Ctrl_Leg<pair>_<side>_...``
+    master legs (``legs`` per side, spread evenly). ``foot`` (3, m, master
+    space): IK foot target offset; ``pole`` (degrees): turns the knee about
+    the hip-foot line; ``swing``, ``lift``, ``bend`` (degrees): FK coxa swing
+    about the body's up axis, lift of the coxa/trochanter group, bend of the
+    femur..tarsus group relative to it (positive raises); ``ik`` blends FK (0)
+    and IK (1) as rotations (slerp). Every other leg takes the values of its
+    two nearest master legs on its side, weighted linearly by its position
+    along the body (a sparse matrix built once), and is solved itself.
+``Ctrl_Antenna<k>_<side>_...``, ``Ctrl_RearAntenna<k>_<side>_...``
+    ``translate`` (3, m, in the parent joint's frame) of the spline knot at
+    joint ``k`` (the middle joint and the tip); the chain follows the spline,
+    bone lengths exact.
+``Ctrl_Maxilla1_<side>_...``, ``Ctrl_PoisonClaw1_<side>_...``
+    ``target`` (3, m, head frame): IK tip target offset; ``rotate`` (3,
+    degrees) and ``bend`` (degrees): FK; ``ik`` blends them.
+
+``modes`` fixes a limb kind to FK or IK (its ``ik`` channel is then ignored)
+or leaves it on ``blend``.
+
+Config (``motion.master``; ``time`` in seconds or ``frame``; interpolation
+``linear | smooth | step``, default ``smooth``)::
+
+    motion:
+      master:
+        legs: 4                 # master legs per side
+        spine: 5                # master spine controls
+        anchor: walk            # walk | world
+        modes: {legs: blend, spine: ik, mouthparts: blend}   # fk | ik | blend
+        keys:
+          Ctrl_Head_C_Centipede:
+            translate:
+              - {time: 2.0, value: [0, 0, 0]}
+              - {time: 2.5, value: [0, 0.03, -0.01], interpolation: smooth}
+          Ctrl_Leg1_L_Centipede:
+            foot: [{frame: 48, value: [0, 0, 0]}, {frame: 60, value: [0, 0.02, 0.01]}]
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from scipy import sparse
+from scipy.interpolate import CubicSpline
+from scipy.spatial.transform import Rotation
+
+from .anatomy import leg_joint_words
+from .gait import RigWarning
+from .ik import LegChains, solve_legs
+from .keys import Channel, Control, RigKeys
+from .naming import JointKey, Namer
+from .params import CreatureParams, LimbMode, LimbModes, MasterParams
+from .skeleton import Part, Pose, Rig, Side
+
+__all__ = ["MasterRig", "LimbMode", "slerp_matrices", "CurveChain", "GroupChain"]
+
+_UP = np.array([0.0, 1.0, 0.0])
+_GROUND = 1e-9  # a foot tip this close to the ground is in contact
+_SAMPLES_PER_BONE = 4
+
+_OFFSET = (-1.0, 1.0, 1.0)  # mirror factors of a body-space offset
+_EULER = (1.0, -1.0, -1.0)  # mirror factors of x-y-z Euler angles
+_LEG_CHANNELS = (
+    Channel("foot", (0.0, 0.0, 0.0), _OFFSET),
+    Channel("pole", (0.0,), (-1.0,)),
+    Channel("swing", (0.0,), (-1.0,)),
+    Channel("lift", (0.0,), (1.0,)),
+    Channel("bend", (0.0,), (1.0,)),
+    Channel("ik", (1.0,), (1.0,)),
+)
+_ROOT_CHANNELS = (Channel("translate", (0.0,) * 3, _OFFSET), Channel("rotate", (0.0,) * 3, _EULER))
+_SPINE_CHANNELS = _ROOT_CHANNELS + (Channel("ik", (1.0,), (1.0,)),)
+_CURVE_CHANNELS = (Channel("translate", (0.0,) * 3, _OFFSET),)
+_MOUTH_CHANNELS = (
+    Channel("target", (0.0,) * 3, _OFFSET),
+    Channel("rotate", (0.0,) * 3, _EULER),
+    Channel("bend", (0.0,), (1.0,)),
+    Channel("ik", (1.0,), (1.0,)),
+)
+_PART_WORD = {Part.ANTENNA: "antenna", Part.REAR_ANTENNA: "rear_antenna", Part.MAXILLA: "maxilla", Part.POISON_CLAW: "poison_claw"}
+
+
+# --- rotations ---------------------------------------------------------------
+
+
+def slerp_matrices(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Geodesic blend of rotation matrices, ``a`` at ``t = 0``, ``b`` at ``t = 1``.
+
+    Parameters
+    ----------
+    a, b : array, shape (..., 3, 3)
+    t : array, shape (...); exactly ``a`` where 0 and ``b`` where 1
+    """
+    t = np.broadcast_to(t, a.shape[:-2])
+    out = np.where((t >= 1.0)[..., None, None], b, a)
+    mid = (t > 0.0) & (t < 1.0)
+    if mid.any():
+        ra, rb = Rotation.from_matrix(a[mid]), Rotation.from_matrix(b[mid])
+        step = Rotation.from_rotvec((ra.inv() * rb).as_rotvec() * t[mid][:, None])
+        out[mid] = (ra * step).as_matrix()
+    return out
+
+
+def euler_matrix(degrees: np.ndarray) -> np.ndarray:
+    """x-y-z Euler angles in degrees (..., 3) -> rotations (..., 3, 3)."""
+    flat = degrees.reshape(-1, 3)
+    return Rotation.from_euler("xyz", flat, degrees=True).as_matrix().reshape(degrees.shape[:-1] + (3, 3))
+
+
+def axis_angle_matrix(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rotations about unit ``axis`` (..., 3) by ``angle`` radians (...), (..., 3, 3)."""
+    x, y, z = axis[..., 0], axis[..., 1], axis[..., 2]
+    zero = np.zeros_like(x)
+    K = np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2)
+    c, s = np.cos(angle)[..., None, None], np.sin(angle)[..., None, None]
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
+def min_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Smallest rotation turning unit vectors ``a`` onto ``b`` (..., 3), (..., 3, 3)."""
+    v = np.cross(a, b)
+    c = np.sum(a * b, -1)
+    x, y, z = v[..., 0], v[..., 1], v[..., 2]
+    zero = np.zeros_like(x)
+    K = np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)], -2)
+    return np.eye(3) + K + (K @ K) / np.maximum(1.0 + c, 1e-12)[..., None, None]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
+
+
+def _transform(R: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """4x4 transforms from rotations (..., 3, 3) and positions (..., 3)."""
+    out = np.zeros(R.shape[:-2] + (4, 4))
+    out[..., :3, :3] = R
+    out[..., :3, 3] = p
+    out[..., 3, 3] = 1.0
+    return out
+
+
+# --- chains ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CurveChain:
+    """A chain laid on a curve through its knots (spline IK), bone lengths exact.
+
+    The curve is the rest chain (a polyline) plus a natural cubic spline of
+    the knot offsets, parameterised by rest arc length; joint 0 sits on the
+    curve's start and each next joint on the curve exactly its bone's length
+    further on (past the curve's end, on its last tangent).
+
+    rest : array, shape (n+1, 3); joint positions at rest, parent frame
+    knots : array of int, shape (K,); joints carrying a knot (0 and n included)
+    """
+
+    rest: np.ndarray
+    knots: np.ndarray
+
+    @property
+    def bones(self) -> np.ndarray:
+        return np.linalg.norm(np.diff(self.rest, axis=0), axis=-1)
+
+    def solve(self, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint positions (B, n+1, 3) and rotations (B, n+1, 3, 3) for knot offsets (B, K, 3).
+
+        Rotations are parallel-transported from the parent frame: each bone
+        turns by the smallest rotation from where its parent points it.
+        """
+        u = np.concatenate([[0.0], np.cumsum(self.bones)])
+        sub = np.linspace(0.0, 1.0, _SAMPLES_PER_BONE + 1)[:-1]
+        u_dense = np.concatenate([u[:-1, None] + sub * np.diff(u)[:, None], u[-1:, None]], axis=None)
+        rest_dense = np.stack([np.interp(u_dense, u, self.rest[:, i]) for i in range(3)], -1)
+        spline = CubicSpline(u[self.knots], np.swapaxes(offsets, 0, 1), axis=0, bc_type="natural")
+        curve = rest_dense[None] + np.swapaxes(spline(u_dense), 0, 1)  # (B, M, 3)
+        tail = curve[:, -1] + _unit(curve[:, -1] - curve[:, -2]) * (u[-1] + 1.0)
+        curve = np.concatenate([curve, tail[:, None]], axis=1)
+        positions = _walk_chords(curve, self.bones)
+        return positions, _transport(self.rest, positions)
+
+
+def _walk_chords(curve: np.ndarray, bones: np.ndarray) -> np.ndarray:
+    """Joints on polylines ``curve`` (B, M, 3), each ``bones[k]`` from the last.
+
+    Returns positions, shape (B, n+1, 3); joint 0 is ``curve[:, 0]``.
+    """
+    B, M, _ = curve.shape
+    rows = np.arange(B)
+    out = np.empty((B, len(bones) + 1, 3))
+    out[:, 0] = curve[:, 0]
+    seg = np.zeros(B, dtype=int)  # the current joint lies on segment [seg, seg + 1]
+    for k, length in enumerate(bones):
+        p = out[:, k]
+        window = 4 * _SAMPLES_PER_BONE
+        while True:
+            idx = np.minimum(seg[:, None] + 1 + np.arange(window), M - 1)
+            outside = np.linalg.norm(curve[rows[:, None], idx] - p[:, None], axis=-1) >= length
+            if outside.any(axis=1).all():
+                break
+            window *= 2
+        j = idx[rows, np.argmax(outside, axis=1)]
+        q0 = np.where((j == seg + 1)[:, None], p, curve[rows, j - 1])
+        d, e = curve[rows, j] - q0, q0 - p
+        dd, ed = np.sum(d * d, -1), np.sum(e * d, -1)
+        t = (-ed + np.sqrt(np.maximum(ed * ed - dd * (np.sum(e * e, -1) - length * length), 0.0))) / dd
+        out[:, k + 1] = q0 + t[:, None] * d
+        seg = j - 1
+    return out
+
+
+def _transport(rest: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """Rotations (B, n+1, 3, 3) turning each rest bone onto its posed bone, parent first."""
+    B, n1, _ = positions.shape
+    rest_dir = _unit(np.diff(rest, axis=0))
+    pose_dir = _unit(np.diff(positions, axis=1))
+    out = np.empty((B, n1, 3, 3))
+    R = np.broadcast_to(np.eye(3), (B, 3, 3))
+    for k in range(n1 - 1):
+        R = min_rotation(R @ rest_dir[k], pose_dir[:, k]) @ R
+        out[:, k] = R
+    out[:, -1] = R
+    return out
+
+
+def group_positions(base: np.ndarray, R1: np.ndarray, R2: np.ndarray, chain: np.ndarray, knee: int) -> np.ndarray:
+    """Joints of a two-group chain, rigid per group.
+
+    Joints ``[:knee]`` turn by ``R1`` about the base, joints ``[knee:]`` by
+    ``R2`` about the knee (the first distal joint, itself placed by ``R1``).
+
+    Parameters
+    ----------
+    base : array, shape (..., 3); where joint 0 is
+    R1, R2 : array, shape (..., 3, 3); rotation of each group
+    chain : array, shape (..., n+1, 3); rest joints (only differences are used)
+    knee : int
+
+    Returns
+    -------
+    array, shape (..., n+1, 3)
+    """
+    rel = chain - chain[..., :1, :]
+    prox = base[..., None, :] + np.einsum("...ij,...kj->...ki", R1, rel[..., : knee + 1, :])
+    dist = prox[..., -1:, :] + np.einsum("...ij,...kj->...ki", R2, rel[..., knee + 1 :, :] - rel[..., knee : knee + 1, :])
+    return np.concatenate([prox, dist], axis=-2)
+
+
+@dataclass(frozen=True)
+class GroupChain:
+    """A short chain (maxilla, poison claw) with a two-group IK and an FK.
+
+    rest : array, shape (n+1, 3); joints at rest in the parent's frame
+    knee : int; first joint of the distal group
+    normal : array, shape (3,); rest bend-plane normal (FK ``bend`` axis)
+    """
+
+    rest: np.ndarray
+    knee: int
+    normal: np.ndarray
+
+    @classmethod
+    def from_rest(cls, rest: np.ndarray) -> "GroupChain":
+        n = len(rest) - 1
+        knee = max(1, (n + 1) // 2)
+        a0, c0 = rest[knee] - rest[0], rest[-1] - rest[knee]
+        normal = np.cross(a0, c0)
+        if np.linalg.norm(normal) < 1e-12 * np.linalg.norm(a0) ** 2:  # straight (or single-bone) chain
+            normal = np.cross(a0, _UP) if np.linalg.norm(np.cross(a0, _UP)) > 0 else np.array([1.0, 0.0, 0.0])
+        return cls(rest, knee, _unit(normal))
+
+    def fk(self, rotate: np.ndarray, bend: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Group rotations (B, 3, 3) from Euler degrees (B, 3) and a bend in degrees (B,)."""
+        R1 = euler_matrix(rotate)
+        return R1, R1 @ axis_angle_matrix(self.normal, np.radians(bend))
+
+    def ik(self, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Group rotations (B, 3, 3) putting the tip on ``target`` (B, 3), or as near as it reaches.
+
+        The bend plane stays as close to the rest plane as the target allows,
+        the knee on its rest side.
+        """
+        p0, pk, pn = self.rest[0], self.rest[self.knee], self.rest[-1]
+        a0, c0, f0 = pk - p0, pn - pk, pn - p0
+        a, c = np.linalg.norm(a0), np.linalg.norm(c0)
+        n0 = self.normal
+        side = np.sign(np.dot(np.cross(f0, a0), n0)) or 1.0
+        to_target = target - p0
+        e = _unit(to_target)
+        d = np.clip(np.linalg.norm(to_target, axis=-1), abs(a - c), a + c)
+        n = _unit(n0 - np.sum(n0 * e, -1, keepdims=True) * e)
+        cos_base = np.clip((a * a + d * d - c * c) / np.maximum(2.0 * a * d, 1e-300), -1.0, 1.0)
+        knee_dir = np.einsum("...ij,...j->...i", axis_angle_matrix(n, side * np.arccos(cos_base)), e)
+        R1 = _frame(knee_dir, n) @ _frame(_unit(a0), n0).T
+        if c == 0.0:
+            return R1, R1
+        tip_dir = _unit(p0 + d[..., None] * e - (p0 + a * knee_dir))
+        return R1, _frame(tip_dir, n) @ _frame(_unit(c0), n0).T
+
+    def positions(self, base: np.ndarray, R1: np.ndarray, R2: np.ndarray) -> np.ndarray:
+        """Joints (B, n+1, 3) in the parent's frame."""
+        return group_positions(base, R1, R2, self.rest, self.knee)
+
+
+def _frame(direction: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Orthonormal frames with columns (direction, normal, direction x normal)."""
+    return np.stack([direction, np.broadcast_to(normal, direction.shape), np.cross(direction, normal)], -1)
+
+
+# --- the rig -----------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Limb:
+    """A chain of joints under one parent driven by one control."""
+
+    joints: np.ndarray  # (n+1,) joint indices
+    parent: int
+    controls: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class MasterRig:
+    """Master controls of one binding rig, with everything precomputed.
+
+    Build with ``from_rig`` or ``from_params``; key with ``new_keys()``;
+    pose with ``pose(keys, frames, fps)``.
+
+    Attributes
+    ----------
+    rig : Rig
+    controls : dict of str to Control, in a stable order
+    leg_weights : scipy.sparse.csr_matrix, shape (L, M); row l gives leg l's
+        share of each master leg control (rows sum to one)
+    master_legs : array of int, shape (M,); leg index of each master leg control
+    leg_controls : tuple of str, shape (M,); the master leg controls, columns of ``leg_weights``
+    """
+
+    rig: Rig
+    controls: dict
+    modes: LimbModes
+    leg_weights: sparse.csr_matrix
+    master_legs: np.ndarray
+    leg_controls: tuple[str, ...]
+    root_control: str
+    spine: CurveChain
+    spine_controls: tuple[str, ...]
+    legs: LegChains
+    curves: tuple[tuple[_Limb, CurveChain], ...]
+    mouthparts: tuple[tuple[_Limb, GroupChain], ...]
+
+    @classmethod
+    def from_params(cls, rig: Rig, creature: CreatureParams, params: MasterParams) -> "MasterRig":
+        return cls.from_rig(rig, creature, params.legs, params.spine, params.modes)
+
+    @classmethod
+    def from_rig(
+        cls,
+        rig: Rig,
+        creature: CreatureParams,
+        n_master_legs: int = 4,
+        n_spine_controls: int = 5,
+        modes: LimbModes = LimbModes(),
+    ) -> "MasterRig":
+        """Controls for ``rig``: ``n_master_legs`` per side, ``n_spine_controls`` on the spine."""
+        namer = Namer(creature.naming, creature.name)
+        keys: list[tuple[JointKey, tuple[Channel, ...], Side]] = []
+        C = Side.CENTER
+
+        keys.append((JointKey("root", None, C), _ROOT_CHANNELS, C))
+        S = len(rig.spine)
+        knots = np.unique(np.round(np.linspace(0, S - 1, min(n_spine_controls, S))).astype(int))
+        spine_keys = [_spine_key(rig, rig.spine[k], k, S) for k in knots]
+        keys += [(k, _SPINE_CHANNELS, C) for k in spine_keys]
+
+        masters, weights = _leg_weights(rig, n_master_legs)
+        leg_keys = [JointKey("coxa", int(m) // 2 + 1, Side.LEFT if rig.leg_side[m] > 0 else Side.RIGHT) for m in masters]
+        keys += [(k, _LEG_CHANNELS, k.side) for k in leg_keys]
+
+        curve_limbs, mouth_limbs = [], []
+        for part in (Part.ANTENNA, Part.REAR_ANTENNA, Part.MAXILLA, Part.POISON_CLAW):
+            for side in (Side.LEFT, Side.RIGHT):
+                joints = np.array([j for j in range(rig.n_joints) if rig.parts[j] is part and rig.sides[j] is side])
+                if len(joints) < 2:
+                    continue
+                parent = int(rig.parents[joints[0]])
+                rest = rig.rest_positions[joints] - rig.rest_positions[parent]
+                word = _PART_WORD[part]
+                if part in (Part.ANTENNA, Part.REAR_ANTENNA):
+                    n = len(joints) - 1
+                    chain = CurveChain(rest, np.unique([0, (n + 1) // 2, n]))
+                    ctrl_keys = [JointKey(word, int(k) + 1, side) for k in chain.knots[1:]]
+                    keys += [(k, _CURVE_CHANNELS, side) for k in ctrl_keys]
+                    curve_limbs.append((joints, parent, chain, ctrl_keys))
+                else:
+                    ctrl_key = JointKey(word, 1, side)
+                    keys.append((ctrl_key, _MOUTH_CHANNELS, side))
+                    mouth_limbs.append((joints, parent, GroupChain.from_rest(rest), ctrl_key))
+
+        names = namer.unique_names([k for k, _, _ in keys], "control")
+        name_of = dict(zip([k for k, _, _ in keys], names))
+        controls = {
+            name: Control(name, side, {c.name: c for c in chans}, chans[0].name, name_of.get(key.mirrored(), name))
+            for name, (key, chans, side) in zip(names, keys)
+        }
+        words = leg_joint_words(creature) + ("foot",)
+        return cls(
+            rig=rig,
+            controls=controls,
+            modes=modes,
+            leg_weights=weights,
+            master_legs=masters,
+            leg_controls=tuple(name_of[k] for k in leg_keys),
+            root_control=name_of[keys[0][0]],
+            spine=CurveChain(rig.rest_positions[rig.spine], knots),
+            spine_controls=tuple(name_of[k] for k in spine_keys),
+            legs=LegChains.from_rig(rig, words),
+            curves=tuple((_Limb(j, p, tuple(name_of[k] for k in ck)), ch) for j, p, ch, ck in curve_limbs),
+            mouthparts=tuple((_Limb(j, p, (name_of[ck],)), ch) for j, p, ch, ck in mouth_limbs),
+        )
+
+    def new_keys(self) -> RigKeys:
+        """An empty key set for this rig's controls."""
+        return RigKeys(self.controls)
+
+    def pose(self, keys: RigKeys, frames: tuple[int, int], fps: float, anchor: Optional[np.ndarray] = None) -> Pose:
+        """Pose every joint at frames ``first..last`` from the keys.
+
+        Parameters
+        ----------
+        keys : RigKeys; of this rig's controls
+        frames : (first, last), inclusive
+        anchor : array, shape (F, 4, 4), optional; master space to world per
+            frame (the walking rig's root); the world origin if None
+        """
+        numbers = np.arange(frames[0], frames[1] + 1)
+        values = keys.evaluate(numbers)
+        F = len(numbers)
+        root = values[self.root_control]
+        space = _transform(euler_matrix(root["rotate"]), root["translate"])
+        if anchor is not None:
+            space = anchor @ space
+        local = self._pose_master_space(values, F)
+        world = space[:, None] @ local
+        contact = world[:, self.rig.feet, 1, 3] <= _GROUND
+        return Pose(world=world, contact=contact, fps=float(fps), frame_start=int(frames[0]))
+
+    def _pose_master_space(self, values: dict, F: int) -> np.ndarray:
+        rig = self.rig
+        done = np.zeros(rig.n_joints, dtype=bool)
+        X = np.tile(np.eye(4), (F, rig.n_joints, 1, 1))
+
+        positions, rotations = self.spine.solve(self._spine_knot_offsets(values, F))
+        X[:, rig.spine] = _transform(rotations, positions)
+        done[rig.spine] = True
+        head = rig.spine[0]
+        X[:, rig.parents[head]] = X[:, head] @ np.linalg.inv(rig.rest_local[head])
+        done[rig.parents[head]] = True
+
+        self._pose_legs(values, X)
+        done[rig.legs] = True
+        for limb, chain in self.curves:
+            offsets = np.zeros((F, len(chain.knots), 3))
+            offsets[:, 1:] = np.stack([values[c]["translate"] for c in limb.controls], 1)
+            pos, rot = chain.solve(offsets)
+            X[:, limb.joints] = X[:, limb.parent, None] @ _transform(rot, pos)
+            done[limb.joints] = True
+        for limb, chain in self.mouthparts:
+            v = values[limb.controls[0]]
+            R1, R2 = self._blend_limb(
+                self.modes.mouthparts, v["ik"][:, 0],
+                lambda: chain.fk(v["rotate"], v["bend"][:, 0]),
+                lambda: chain.ik(chain.rest[-1] + v["target"]),
+            )
+            pos = chain.positions(np.broadcast_to(chain.rest[0], (F, 3)), R1, R2)
+            rot = np.where(np.arange(len(limb.joints))[:, None, None] < chain.knee, R1[:, None], R2[:, None])
+            X[:, limb.joints] = X[:, limb.parent, None] @ _transform(rot, pos)
+            done[limb.joints] = True
+        for j in np.flatnonzero(~done):  # any other joint rides rigidly on its parent
+            X[:, j] = X[:, rig.parents[j]] @ rig.rest_local[j]
+        return X
+
+    def _spine_knot_offsets(self, values: dict, F: int) -> np.ndarray:
+        """Knot offsets (F, K, 3) from the IK knots, the FK chain and their blend."""
+        rest = self.spine.rest[self.spine.knots]
+        ik_off = np.stack([values[c]["translate"] for c in self.spine_controls], 1)
+        mode = self.modes.spine
+        if mode is LimbMode.IK:
+            return ik_off
+        R = euler_matrix(np.stack([values[c]["rotate"] for c in self.spine_controls], 1))  # (F, K, 3, 3)
+        fk = np.empty_like(ik_off)
+        fk[:, 0] = rest[0]
+        acc = R[:, 0]
+        for i in range(1, len(rest)):
+            fk[:, i] = fk[:, i - 1] + acc @ (rest[i] - rest[i - 1])
+            acc = acc @ R[:, i]
+        fk_off = fk - rest
+        if mode is LimbMode.FK:
+            return fk_off
+        w = np.stack([values[c]["ik"][:, 0] for c in self.spine_controls], 1)[..., None]
+        return fk_off + w * (ik_off - fk_off)
+
+    def _pose_legs(self, values: dict, X: np.ndarray) -> None:
+        """Every leg from the interpolated master leg values, into ``X`` (F, J, 4, 4)."""
+        rig, chains = self.rig, self.legs
+        F, L = X.shape[0], len(rig.legs)
+        M = len(self.leg_controls)
+        per_master = np.stack([np.concatenate([values[n][c.name] for c in _LEG_CHANNELS], -1) for n in self.leg_controls])
+        v = (self.leg_weights @ per_master.reshape(M, -1)).reshape(L, F, -1).swapaxes(0, 1)  # (F, L, 8)
+        parent = X[:, chains.hip_parent]
+        R_body = parent[..., :3, :3]
+        hip = parent[..., :3, 3] + np.einsum("flij,lj->fli", R_body, chains.hip_offset)
+        normal = np.cross(chains.plane_r, _UP)
+
+        def fk():
+            R_hip = R_body @ axis_angle_matrix(np.broadcast_to(_UP, (F, L, 3)), np.radians(v[..., 4]))
+            R1 = R_hip @ axis_angle_matrix(normal, np.radians(v[..., 5]))
+            return R1, R1 @ axis_angle_matrix(normal, np.radians(v[..., 6]))
+
+        def ik():
+            targets = rig.rest_positions[rig.feet] + v[..., :3]
+            solved = solve_legs(chains, parent, targets)
+            _warn_out_of_reach(rig, solved.overreach)
+            twist = axis_angle_matrix(_unit(solved.positions[:, :, -1] - hip), np.radians(v[..., 3]))
+            return twist @ solved.proximal, twist @ solved.distal
+
+        R1, R2 = self._blend_limb(self.modes.legs, v[..., 7], fk, ik)
+        positions = group_positions(hip, R1, R2, chains.chain, chains.knee)
+        knee = chains.knee
+        X[..., :3, :3][:, rig.legs[:, :knee]] = R1[:, :, None]
+        X[..., :3, :3][:, rig.legs[:, knee:]] = R2[:, :, None]
+        X[..., :3, 3][:, rig.legs] = positions
+
+    @staticmethod
+    def _blend_limb(mode: LimbMode, ik_weight: np.ndarray, fk, ik) -> tuple[np.ndarray, np.ndarray]:
+        """Group rotations of a limb: FK, IK or their slerp by ``ik_weight``."""
+        if mode is LimbMode.FK:
+            return fk()
+        if mode is LimbMode.IK:
+            return ik()
+        (f1, f2), (i1, i2) = fk(), ik()
+        w = np.clip(ik_weight, 0.0, 1.0)
+        return slerp_matrices(f1, i1, w), slerp_matrices(f2, i2, w)
+
+
+def _spine_key(rig: Rig, joint: int, k: int, S: int) -> JointKey:
+    if k == 0:
+        return JointKey("head", None, Side.CENTER)
+    if k == S - 1:
+        return JointKey("end", None, Side.CENTER)
+    return JointKey("spine", int(rig.segments[joint]), Side.CENTER)
+
+
+def _leg_weights(rig: Rig, n_master: int) -> tuple[np.ndarray, sparse.csr_matrix]:
+    """Master legs (M,) and interpolation weights (L, M), computed once.
+
+    Master legs sit on evenly spread pairs, on both sides. Each leg takes its
+    two nearest master legs of its side, linearly by rest position along the
+    body; legs before the first or after the last master copy it.
+    """
+    L = len(rig.legs)
+    pairs = L // 2
+    picked = np.unique(np.round(np.linspace(0, pairs - 1, min(n_master, pairs))).astype(int))
+    masters = np.stack([2 * picked, 2 * picked + 1], 1).ravel()  # left, right of each picked pair
+    along = -rig.rest_positions[rig.legs[:, 0], 2]  # distance behind the head tip
+    rows, cols, vals = [], [], []
+    for side in (1, -1):
+        cols_side = np.flatnonzero(rig.leg_side[masters] == side)
+        at = along[masters[cols_side]]
+        for leg in np.flatnonzero(rig.leg_side == side):
+            i = int(np.clip(np.searchsorted(at, along[leg]) - 1, 0, max(len(at) - 2, 0)))
+            if len(at) == 1:
+                rows.append(leg), cols.append(cols_side[0]), vals.append(1.0)
+                continue
+            t = float(np.clip((along[leg] - at[i]) / (at[i + 1] - at[i]), 0.0, 1.0))
+            rows += [leg, leg]
+            cols += [cols_side[i], cols_side[i + 1]]
+            vals += [1.0 - t, t]
+    weights = sparse.csr_matrix((vals, (rows, cols)), shape=(L, len(masters)))
+    weights.eliminate_zeros()
+    return masters, weights
+
+
+def _warn_out_of_reach(rig: Rig, overreach: np.ndarray) -> None:
+    """One warning for all legs whose IK target is out of reach somewhere."""
+    bad = overreach > 1e-6
+    if bad.any():
+        leg = int(np.argmax(bad.any(axis=0)))
+        warnings.warn(
+            f"master rig: {int(bad.any(axis=0).sum())} legs' foot targets out of reach "
+            f"(first {rig.names[rig.legs[leg, 0]]!r}, short by up to {overreach.max():.3g} m); "
+            "key the master legs' foot nearer the body",
+            RigWarning,
+            stacklevel=4,
+        )
