@@ -33,9 +33,9 @@ import numpy as np
 
 from .errors import RigInputError
 from .keys import RigKeys, evaluate_keys
-from .master import MasterRig, slerp_matrices
+from .master import MasterRig, min_rotation, slerp_matrices
 from .params import BlendParams, CreatureParams, MasterAnchor, MotionParams
-from .skeleton import Pose, Rig
+from .skeleton import Pose, Rig, Side
 
 __all__ = ["joint_weights", "blend_poses", "animate_blended"]
 
@@ -106,11 +106,41 @@ def blend_poses(rig: Rig, walk: Pose, master: Pose, weights: np.ndarray) -> Pose
         if len(js):
             world[:, js] = world[:, rig.parents[js]] @ local[:, js]
 
+    _keep_feet_above_ground(rig, world)
     all_walk, all_master = (w == 0).all(axis=1), (w == 1).all(axis=1)
     world[all_walk], world[all_master] = Ww[all_walk], Wm[all_master]
     wf = w[:, rig.feet]
     contact = np.where(wf == 0, walk.contact, np.where(wf == 1, master.contact, False))
     return Pose(world=world, contact=contact, fps=walk.fps, frame_start=walk.frame_start)
+
+
+def _keep_feet_above_ground(rig: Rig, world: np.ndarray) -> None:
+    """Turn each leg whose foot the blend put below the ground up about its hip onto it.
+
+    Two rigs with feet on the ground can blend to a foot under it (joint
+    angles do not blend linearly in height). The leg turns rigidly by the
+    smallest rotation that brings the foot tip to height 0, which is no
+    rotation at all for a foot on or above the ground, so the correction is
+    continuous and leaves the pure rigs untouched. ``world`` changes in place.
+    """
+    foot = world[:, rig.feet][..., :3, 3]  # (F, L, 3)
+    low = foot[..., 1] < 0.0
+    if not low.any():
+        return
+    f, leg = np.nonzero(low)
+    joints = rig.legs[leg]  # (n, K+1)
+    hip = world[f, joints[:, 0], :3, 3]
+    v = foot[f, leg] - hip
+    reach = np.linalg.norm(v, axis=-1)
+    flat = np.linalg.norm(v[:, [0, 2]], axis=-1)
+    target = v * 0.0
+    target[:, [0, 2]] = v[:, [0, 2]] * (np.sqrt(np.maximum(reach**2 - hip[:, 1] ** 2, 0.0)) / np.maximum(flat, 1e-300))[:, None]
+    target[:, 1] = -hip[:, 1]
+    R = min_rotation(v / reach[:, None], target / np.linalg.norm(target, axis=-1, keepdims=True))  # (n, 3, 3)
+    turned = world[f[:, None], joints]  # (n, K+1, 4, 4)
+    turned[..., :3, :3] = R[:, None] @ turned[..., :3, :3]
+    turned[..., :3, 3] = hip[:, None] + np.einsum("nij,nkj->nki", R, turned[..., :3, 3] - hip[:, None])
+    world[f[:, None], joints] = turned
 
 
 def _local_rotations(rig: Rig, world: np.ndarray) -> np.ndarray:
@@ -124,7 +154,7 @@ def _local_rotations(rig: Rig, world: np.ndarray) -> np.ndarray:
 
 def _anchor(rig: Rig, Ww: np.ndarray, Wm: np.ndarray, w: np.ndarray) -> int:
     """The spine joint where the two rigs, weighted, disagree least over the shot."""
-    gap = np.linalg.norm(Ww[:, rig.spine, :3, 3] - Wm[:, rig.spine, :3, 3], axis=-1)
+    gap = np.linalg.norm(Ww[:, rig.spine][..., :3, 3] - Wm[:, rig.spine][..., :3, 3], axis=-1)  # (F, S)
     return int(rig.spine[np.argmin(np.sum(w[:, rig.spine] * gap, axis=0))])
 
 
@@ -156,6 +186,8 @@ def animate_blended(rig: Rig, creature: CreatureParams, motion: MotionParams, fp
         raise RigInputError(("motion", "blend"), "blending needs a master rig: add motion.master")
     master = MasterRig.from_params(rig, creature, motion.master)
     keys = RigKeys.from_params(master.controls, motion.master.keys, fps)
+    if motion.master.mirror is not None:
+        keys = keys.mirrored(Side.LEFT if motion.master.mirror == "left" else Side.RIGHT)
     walked = walk(rig, creature, motion, fps, frames) if motion.blend or motion.master.anchor is MasterAnchor.WALK else None
     anchor = walked.pose.world[:, np.flatnonzero(rig.parents < 0)[0]] if motion.master.anchor is MasterAnchor.WALK else None
     posed = master.pose(keys, frames, fps, anchor)

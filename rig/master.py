@@ -43,6 +43,7 @@ Config (``motion.master``; ``time`` in seconds or ``frame``; interpolation
         legs: 4                 # master legs per side
         spine: 5                # master spine controls
         anchor: walk            # walk | world
+        mirror: left            # optional: left keys, mirrored, drive the right side too
         modes: {legs: blend, spine: ik, mouthparts: blend}   # fk | ik | blend
         keys:
           Ctrl_Head_C_Centipede:

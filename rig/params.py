@@ -317,6 +317,9 @@ class MasterParams(Strict):
     anchor: MasterAnchor = MasterAnchor.WALK
     modes: LimbModes = LimbModes()
     keys: dict[str, dict[str, Annotated[list[KeyParams], Field(min_length=1)]]] = {}
+    mirror: Optional[Literal["left", "right"]] = Field(
+        None, description="copy this side's keys, mirrored, onto the other side's controls"
+    )
 
 
 def _weight_in_range(weight):
