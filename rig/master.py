@@ -13,7 +13,7 @@ from rest, so an unkeyed rig stands in its rest pose):
     degrees) turns the FK chain through the knots at this knot (everything
     behind it follows); ``ik`` (1; 1 = IK, 0 = FK) blends the knot between the
     two. The spine joints lie on a curve through the knots (the rest spine
-    plus a natural cubic spline of the knot offsets), each exactly its bone's
+    plus a monotone cubic spline of the knot offsets), each exactly its bone's
     length behind the one before it.
 ``Ctrl_Leg<pair>_<side>_...``
     master legs (``legs`` per side, spread evenly). ``foot`` (3, m, master
@@ -62,7 +62,7 @@ from typing import Optional
 
 import numpy as np
 from scipy import sparse
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import PchipInterpolator
 from scipy.spatial.transform import Rotation
 
 from .anatomy import leg_joint_words
@@ -167,8 +167,9 @@ def _transform(R: np.ndarray, p: np.ndarray) -> np.ndarray:
 class CurveChain:
     """A chain laid on a curve through its knots (spline IK), bone lengths exact.
 
-    The curve is the rest chain (a polyline) plus a natural cubic spline of
-    the knot offsets, parameterised by rest arc length; joint 0 sits on the
+    The curve is the rest chain (a polyline) plus a monotone cubic (PCHIP)
+    spline of the knot offsets, parameterised by rest arc length (it never
+    overshoots: a body raised at one knot does not dip behind it); joint 0 sits on the
     curve's start and each next joint on the curve exactly its bone's length
     further on (past the curve's end, on its last tangent).
 
@@ -193,7 +194,7 @@ class CurveChain:
         sub = np.linspace(0.0, 1.0, _SAMPLES_PER_BONE + 1)[:-1]
         u_dense = np.concatenate([u[:-1, None] + sub * np.diff(u)[:, None], u[-1:, None]], axis=None)
         rest_dense = np.stack([np.interp(u_dense, u, self.rest[:, i]) for i in range(3)], -1)
-        spline = CubicSpline(u[self.knots], np.swapaxes(offsets, 0, 1), axis=0, bc_type="natural")
+        spline = PchipInterpolator(u[self.knots], np.swapaxes(offsets, 0, 1), axis=0)
         curve = rest_dense[None] + np.swapaxes(spline(u_dense), 0, 1)  # (B, M, 3)
         tail = curve[:, -1] + _unit(curve[:, -1] - curve[:, -2]) * (u[-1] + 1.0)
         curve = np.concatenate([curve, tail[:, None]], axis=1)
