@@ -1,0 +1,296 @@
+"""``render-review``: render every shot at review quality and write a static review page.
+
+Usage::
+
+    render-review scenes/*.yaml --out review/ [--baseline review-prev/]
+                  [--quality review|preview] [--frames N] [--scale S]
+
+Each shot (named by its config file's stem) goes to ``<out>/<shot>/``: its EXR
+frames and pose cache in ``frames/``, ``film.mp4``, ``contact.png``,
+``gait.png`` (footfall diagram; walks only), and ``new.png`` /
+``baseline.png`` / ``diff/`` images of its most changed frame. With
+``--baseline`` (an earlier ``--out`` folder) every frame is compared with the
+baseline's: the beauty with idiff-like thresholds, alpha, depth, normals and
+part ids strictly. The page is ``<out>/index.html``, failures first; the
+numbers are also in ``<out>/review.json``.
+
+Quality presets: ``review`` renders at half the shot's resolution with 16 spp
+(the three default scenes take about 5 minutes on 2 cores), ``preview`` at a
+quarter with 4 spp (about a minute). ``--frames N`` renders only each shot's
+first N frames, ``--scale S`` multiplies the preset's resolution.
+
+Exit status: 0 nothing changed beyond the fail thresholds (or no baseline),
+1 a shot changed (or lost or gained frames), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import imageio.v3 as iio
+
+from render.backend import BackendError
+from render.cli_common import UsageError, add_common_args, cli_main
+from render.config import ShotFile, load_shot, rig_errors_in
+from render.diff import SequenceComparison, Status, Thresholds, compare_sequences, load_image, write_difference_images
+from render.film import read_rgb, srgb8, write_contact_sheet, write_mp4
+from render.gait_diagram import write_gait_diagram
+from render.gait_metrics import gait_measures
+from render.review_page import ShotEntry, ShotStatus, write_page
+from render.sequence import Plan, SequenceReport, plan_shot, render_sequence
+from render.shot import Shot
+from render.warn import one_line_warnings
+from rig.posecache import read_pose_cache
+
+__all__ = ["QUALITY", "CHECKS", "Quality", "review_shot", "main"]
+
+
+@dataclass(frozen=True)
+class Quality:
+    """A render-quality preset: resolution factor and samples per pixel."""
+
+    scale: float
+    spp: int
+
+
+QUALITY = {"review": Quality(0.5, 16), "preview": Quality(0.25, 4)}
+
+CHECKS = {
+    "beauty": (("R", "G", "B"), Thresholds(fail=0.02, failpercent=0.5, hardfail=0.5, warn=0.005, warnpercent=0.5)),
+    "aov": (("A", "Z", "N.X", "N.Y", "N.Z", "partid"), Thresholds(fail=1e-3, failrelative=1e-3, failpercent=0.05)),
+}
+"""Comparison with the baseline, per check ``(channels, thresholds)``. Beauty
+is linear: with the same code and seed it is identical, so 0.02 over 0.5 % of
+the pixels, or 0.5 anywhere, is a real change; the noise-free AOVs may differ
+in 0.05 % of the pixels (an edge sample another CPU rounds differently)."""
+
+_DIFF_SCALE = 10.0
+_VERDICT = {Status.PASS: ShotStatus.PASSED, Status.WARNING: ShotStatus.WARNING, Status.FAILURE: ShotStatus.FAILED}
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise UsageError(f"--frames: expected a whole number of frames >= 1, got {text!r}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0 < value <= 4:
+        raise UsageError(f"--scale: expected a factor in (0, 4], got {text!r}")
+    return value
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="render-review", description=__doc__.splitlines()[0])
+    p.add_argument("configs", nargs="+", help="shot YAML files")
+    p.add_argument("--out", required=True, help="output folder of the review (page: <out>/index.html)")
+    p.add_argument("--baseline", default=None, help="an earlier review's --out folder to compare with")
+    p.add_argument("--quality", choices=sorted(QUALITY), default="review", help="render preset (default: review)")
+    p.add_argument("--frames", type=str, default=None, help="render only each shot's first N frames")
+    p.add_argument("--scale", type=str, default=None, help="multiply the preset's resolution by S")
+    return add_common_args(p)
+
+
+def review_version(shot: Shot, out_dir: Path, quality: Quality, frames: int | None, scale: float) -> Shot:
+    """``shot`` at review quality, writing its frames and pose cache to ``out_dir``."""
+    width, height = shot.render.resolution
+    factor = quality.scale * scale
+    first, last = shot.render.frames
+    render = shot.render.model_copy(update={
+        "resolution": (max(8, round(width * factor)), max(8, round(height * factor))),
+        "spp": quality.spp,
+        "frames": (first, last if frames is None else min(last, first + frames - 1)),
+    })
+    output = shot.output.model_copy(update={"dir": str(out_dir), "preview": False, "pose_cache": True})
+    return shot.model_copy(update={"render": render, "output": output})
+
+
+def _shot_ids(configs: list[str]) -> list[str]:
+    ids = [Path(c).stem for c in configs]
+    seen = {}
+    for config, shot_id in zip(configs, ids):
+        if shot_id in seen:
+            raise UsageError(f"{config}: shot name {shot_id!r} (the file's stem) is also that of {seen[shot_id]}")
+        seen[shot_id] = config
+    return ids
+
+
+def _png(rgb_exr: Path, path: Path) -> str:
+    iio.imwrite(path, srgb8(read_rgb(rgb_exr)))
+    return path.name
+
+
+def _compare(baseline: Path, frames_dir: Path) -> dict[str, SequenceComparison]:
+    return {
+        check: compare_sequences(baseline, frames_dir, thresholds, channels=channels)
+        for check, (channels, thresholds) in CHECKS.items()
+    }
+
+
+def _metrics_table(results: dict[str, SequenceComparison]) -> list[list[str]]:
+    rows = [["check", "status", "frames", "worst frame", "max error", "px over fail", "PSNR dB", "FLIP max / p99"]]
+    for check, result in results.items():
+        compared = [r for r in result.frames if r.comparison.status != Status.ERROR]
+        missing = len(result.missing_in_a) + len(result.missing_in_b)
+        if not compared:
+            rows.append([check, result.status.name, f"{len(result.frames)} ({missing} on one side only)"] + [""] * 5)
+            continue
+        worst = max(compared, key=lambda r: (r.comparison.n_fail, r.comparison.max_error))
+        c = worst.comparison
+        psnr = min(g.psnr for g in c.groups)
+        flip = f"{c.flip.max:.3f} / {c.flip.p99:.3f}" if c.flip else ""
+        rows.append([
+            check, result.status.name, f"{len(result.frames)}" + (f" ({missing} on one side only)" if missing else ""),
+            str(worst.frame), f"{c.max_error:.4g}", f"{c.n_fail} of {c.pixels}",
+            "inf" if math.isinf(psnr) else f"{psnr:.1f}", flip,
+        ])
+    return rows
+
+
+def _changed_frame(result: SequenceComparison) -> int | None:
+    compared = [r for r in result.frames if r.comparison.status != Status.ERROR]
+    return max(compared, key=lambda r: r.comparison.max_error).frame if compared else None
+
+
+def _gait(plan: Plan, shot_dir: Path, frames_dir: Path) -> tuple[str | None, list[list[str]]]:
+    caches = sorted(frames_dir.glob("*.pose.npz"))
+    if not caches:
+        return None, []
+    cache = read_pose_cache(caches[0])
+    write_gait_diagram(cache, shot_dir / "gait.png")
+    m = gait_measures(cache["contact"], cache["leg_side"], cache["leg_segment"], float(cache["fps"]))
+    gait = plan.shot.motion.gait
+    rows = [
+        ["gait measure", "measured", "configured"],
+        ["stride frequency (Hz)", f"{m.stride_frequency:.2f}", ""],
+        ["duty factor", f"{m.duty_factor:.2f}", "kind's default" if gait.duty_factor is None else f"{gait.duty_factor:.2f}"],
+        ["phase lag (cycles)", f"{m.phase_lag:+.3f}", ""],
+        ["wave direction", m.wave, "kind's default" if gait.wave is None else gait.wave.value],
+    ]
+    return "gait.png", rows
+
+
+def _timing(report: SequenceReport, seconds: dict[str, float]) -> list[list[str]]:
+    rows = [["time", "seconds"]] + [[stage, f"{s:.1f}"] for stage, s in seconds.items()]
+    rows.append([f"per frame ({len(report.rendered)} rendered, {len(report.skipped)} reused)",
+                 f"{sum(report.medians().values()):.2f}"])
+    rows.append(["variant", report.variant])
+    return rows
+
+
+def review_shot(shot_id: str, config: str, plan: Plan, shot_dir: Path, baseline: Path | None) -> tuple[ShotEntry, dict]:
+    """Render one planned shot, make its film, images and diagram, compare with the baseline.
+
+    Returns
+    -------
+    entry : ShotEntry
+        Paths relative to the review folder.
+    numbers : dict
+        Status, metrics and timings for ``review.json``.
+    """
+    seconds = {}
+    start = time.perf_counter()
+    report = render_sequence(plan, progress=False)
+    seconds["render"] = time.perf_counter() - start
+    frames_dir = Path(plan.shot.output.dir)
+
+    start = time.perf_counter()
+    write_mp4(report.paths, shot_dir / "film.mp4", plan.shot.render.fps)
+    write_contact_sheet(report.paths, shot_dir / "contact.png")
+    gait_png, gait_rows = _gait(plan, shot_dir, frames_dir)
+    seconds["film, sheet, diagram"] = time.perf_counter() - start
+
+    prefix = f"{shot_id}/"
+    entry = dict(film=prefix + "film.mp4", contact_sheet=prefix + "contact.png",
+                 gait_diagram=gait_png and prefix + gait_png, gait=gait_rows)
+    by_frame = dict(zip((int(f) for f in plan.frames), report.paths))
+    baseline_dir = baseline / shot_id / "frames" if baseline is not None else None
+    if baseline_dir is None or not baseline_dir.is_dir():
+        frame = int(plan.frames[len(plan.frames) // 2])
+        entry.update(new_image=prefix + _png(by_frame[frame], shot_dir / "new.png"), image_frame=frame)
+        status, summary, results = ShotStatus.NEW, "no baseline" if baseline is None else "not in the baseline", {}
+    else:
+        start = time.perf_counter()
+        results = _compare(baseline_dir, frames_dir)
+        worst = max(r.status for r in results.values())
+        frame = _changed_frame(results["beauty"])
+        if frame is not None:
+            base_file = next(r.path_a for r in results["beauty"].frames if r.frame == frame)
+            a, _ = load_image(base_file)
+            b, _ = load_image(by_frame[frame])
+            diffs = write_difference_images(shot_dir / "diff", base_file, a, b, CHECKS["beauty"][0], _DIFF_SCALE)
+            entry.update(
+                new_image=prefix + _png(by_frame[frame], shot_dir / "new.png"),
+                baseline_image=prefix + _png(base_file, shot_dir / "baseline.png"),
+                diff_image=prefix + "diff/" + diffs[1].name, flip_image=prefix + "diff/" + diffs[2].name,
+                image_frame=frame,
+            )
+        entry["metrics"] = _metrics_table(results)
+        seconds["compare"] = time.perf_counter() - start
+        status = ShotStatus.FAILED if worst == Status.ERROR else _VERDICT[worst]
+        changed = [check for check, r in results.items() if r.status >= Status.FAILURE]
+        summary = f"changed beyond thresholds: {', '.join(changed)}" if changed else f"{status.value} against the baseline"
+    entry["timing"] = _timing(report, seconds)
+    numbers = {
+        "status": status.value,
+        "summary": summary,
+        "frames": len(report.paths),
+        "seconds": seconds,
+        "checks": {check: r.status.name for check, r in results.items()},
+    }
+    return ShotEntry(name=shot_id, config=config, status=status, summary=summary, **entry), numbers
+
+
+def _plan(shot_file: ShotFile, out_dir: Path, args) -> Plan:
+    shot = review_version(shot_file.shot, out_dir, QUALITY[args.quality],
+                          _positive_int(args.frames) if args.frames else None,
+                          _positive_float(args.scale) if args.scale else 1.0)
+    with rig_errors_in(shot_file), one_line_warnings():
+        return plan_shot(shot)
+
+
+@cli_main
+def main(argv=None) -> int:
+    """``render-review``: returns 0 (unchanged), 1 (changed) or 2 (bad input)."""
+    args = _parser().parse_args(argv)
+    out = Path(args.out)
+    baseline = Path(args.baseline) if args.baseline else None
+    if baseline is not None and not baseline.is_dir():
+        raise UsageError(f"--baseline: {baseline} is not a folder (give an earlier review's --out folder)")
+    if baseline is not None and baseline.resolve() == out.resolve():
+        raise UsageError("--baseline: must differ from --out (the review would overwrite its own baseline)")
+    ids = _shot_ids(args.configs)
+    files = [load_shot(c) for c in args.configs]  # every config is checked before anything renders
+    plans = [_plan(f, out / i / "frames", args) for f, i in zip(files, ids)]
+    entries, numbers = [], {}
+    for shot_id, config, shot_file, plan in zip(ids, args.configs, files, plans):
+        (out / shot_id).mkdir(parents=True, exist_ok=True)
+        try:
+            entry, numbers[shot_id] = review_shot(shot_id, config, plan, out / shot_id, baseline)
+        except BackendError as err:
+            raise shot_file.error(("render", "variant"), str(err).split(": ", 1)[-1]) from err
+        entries.append(entry)
+        print(f"{entry.status.value:8s} {shot_id}: {entry.summary}")
+    subtitle = f"quality {args.quality}; baseline {baseline if baseline else 'none'}; {time.strftime('%Y-%m-%d %H:%M')}"
+    page = write_page(out / "index.html", entries, "Myriapod render review", subtitle)
+    (out / "review.json").write_text(json.dumps(numbers, indent=2) + "\n")
+    print(f"wrote {page}")
+    return int(any(e.status in (ShotStatus.FAILED, ShotStatus.ERROR) for e in entries))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
