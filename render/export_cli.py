@@ -1,4 +1,4 @@
-"""``rig-export config.yaml -o OUT``: the rest skeleton (.json) or the pose cache (.npz).
+"""``rig-export config.yaml -o OUT``: rest skeleton, pose cache, or the animated creature (USD, glTF).
 
 The kind of export follows the extension of ``-o``.
 """
@@ -19,9 +19,22 @@ from rig.skeleton import Rig
 from .cli_common import UsageError, add_common_args, cli_main
 from .config import load_shot, rig_errors_in
 from .defaults import DEFAULT_SCENE
+from .geometry import build_creature_mesh
+from .gltf_export import write_gltf
+from .usd_export import write_usd
 from .warn import one_line_warnings
 
-EXPORTERS = {".json": "rest skeleton", ".npz": "pose cache"}
+EXPORTERS = {
+    ".json": "rest skeleton",
+    ".npz": "pose cache",
+    ".usda": "UsdSkel text",
+    ".usdc": "UsdSkel binary",
+    ".usdz": "UsdSkel package",
+    ".glb": "glTF 2.0 binary",
+    ".gltf": "glTF 2.0 with embedded buffer",
+}
+# Exporters of the skinned, animated creature (rig, pose, rest mesh, materials).
+CREATURE_WRITERS = {".usda": write_usd, ".usdc": write_usd, ".usdz": write_usd, ".glb": write_gltf, ".gltf": write_gltf}
 
 
 def rig_json(rig: Rig) -> dict:
@@ -54,7 +67,8 @@ def _write_json(path: Path, payload: dict) -> None:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rig-export", description=__doc__.splitlines()[0])
     p.add_argument("config", nargs="?", default=str(DEFAULT_SCENE), help="shot YAML (default: the built-in default shot)")
-    p.add_argument("-o", "--output", required=True, help="output file: .json (rest skeleton) or .npz (pose cache)")
+    kinds = ", ".join(f"{ext} ({what})" for ext, what in EXPORTERS.items())
+    p.add_argument("-o", "--output", required=True, help=f"output file: {kinds}")
     return add_common_args(p)
 
 
@@ -74,6 +88,13 @@ def main(argv=None) -> int:
             print(f"wrote {out}: {rig.n_joints} joints, {len(rig.legs)} legs")
             return 0
         pose = animate(rig, shot.creature, shot.motion, shot.render.fps, shot.render.frames)
+        writer = CREATURE_WRITERS.get(out.suffix.lower())
+        if writer is not None:
+            mesh = build_creature_mesh(rig, shot.creature, detail=shot.render.detail)
+            writer(out, rig, pose, mesh, {group: shot.render.material(group) for group in mesh.parts})
+            print(f"wrote {out}: {pose.n_frames} frames x {rig.n_joints} joints, "
+                  f"{mesh.n_triangles} triangles in {len(mesh.parts)} meshes")
+            return 0
     write_pose_cache(out, rig, pose)
     print(f"wrote {out}: {pose.n_frames} frames x {rig.n_joints} joints, {len(rig.legs)} legs")
     return 0

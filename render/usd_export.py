@@ -1,0 +1,256 @@
+"""The rigged, animated creature as a UsdSkel asset (``.usda``, ``.usdc``, ``.usdz``).
+
+Layout of the stage (``<Creature>`` is the creature's name)::
+
+    /<Creature>              SkelRoot, default prim, kind component
+        Skeleton             Skeleton: joints, bind and rest transforms
+        Walk                 SkelAnimation: every frame of the pose
+        Geometry/<group>     Mesh per material group, rigidly skinned
+        Materials/<group>    Material with a UsdPreviewSurface
+
+Joints are UsdSkel joint paths built from the rig's names
+(``Jnt_Root_C_M/Jnt_Head_C_M/Jnt_Spine1_C_M``), so the leaf of every path is
+the rig's own name. Skel space is world space (the SkelRoot has no
+transform); bind transforms are the rig's ``rest_world``, rest transforms its
+``rest_local``. Time codes are frame numbers, at ``pose.fps`` per second.
+Each vertex is bound to its one joint with weight 1, exactly as
+:func:`render.geometry.pose_part` moves it.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
+
+from rig.errors import RigInputError
+from rig.skeleton import Pose, Rig
+
+from .geometry import CreatureMesh, PartMesh, pose_part, skin_matrices
+from .shot import MaterialParams
+
+__all__ = ["USD_SUFFIXES", "joint_paths", "local_transforms", "build_stage", "write_usd"]
+
+USD_SUFFIXES = (".usda", ".usdc", ".usdz")
+SKELETON = "Skeleton"
+ANIMATION = "Walk"
+
+
+def joint_paths(rig: Rig) -> list[str]:
+    """UsdSkel joint tokens: each joint's path of names from the root, shape (J,).
+
+    Raises
+    ------
+    RigInputError
+        If a joint name is not a valid USD name (naming words with spaces,
+        dashes or other punctuation).
+    """
+    paths: list[str] = []
+    for j, name in enumerate(rig.names):
+        if not Sdf.Path.IsValidIdentifier(name):
+            raise RigInputError(
+                ("creature", "naming"),
+                f"joint name {name!r} is not a valid USD name; use letters, digits and '_' "
+                "in the naming words, not starting with a digit",
+            )
+        parent = rig.parents[j]
+        paths.append(name if parent < 0 else f"{paths[parent]}/{name}")
+    return paths
+
+
+def local_transforms(rig: Rig, world: np.ndarray) -> np.ndarray:
+    """Parent-relative transforms ``inv(parent_world) @ world`` per frame.
+
+    Parameters
+    ----------
+    rig : Rig
+    world : array, shape (F, J, 4, 4); joint to world
+
+    Returns
+    -------
+    local : array, shape (F, J, 4, 4); the root's is its world transform
+    """
+    parent_world = world[:, np.maximum(rig.parents, 0)]
+    parent_world[:, rig.parents < 0] = np.eye(4)
+    return np.linalg.inv(parent_world) @ world
+
+
+def build_stage(rig: Rig, pose: Pose, mesh: CreatureMesh,
+                materials: Mapping[str, MaterialParams]) -> Usd.Stage:
+    """An in-memory stage holding the skinned, animated creature.
+
+    Parameters
+    ----------
+    rig : Rig
+    pose : Pose; ``world`` shape (F, J, 4, 4)
+    mesh : CreatureMesh; rest-pose pieces by material group
+    materials : mapping of str to MaterialParams; one per group of ``mesh``
+
+    Returns
+    -------
+    Usd.Stage
+
+    Raises
+    ------
+    RigInputError
+        If a joint name is not a valid USD name (see :func:`joint_paths`).
+    """
+    stage = Usd.Stage.CreateInMemory()
+    UsdGeom.SetStageMetersPerUnit(stage, UsdGeom.LinearUnits.meters)
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    stage.SetTimeCodesPerSecond(pose.fps)
+    stage.SetFramesPerSecond(pose.fps)
+    stage.SetStartTimeCode(float(pose.frames[0]))
+    stage.SetEndTimeCode(float(pose.frames[-1]))
+
+    root = UsdSkel.Root.Define(stage, Sdf.Path.absoluteRootPath.AppendChild(rig.creature))
+    stage.SetDefaultPrim(root.GetPrim())
+    Usd.ModelAPI(root.GetPrim()).SetKind(Kind.Tokens.component)
+    joints = Vt.TokenArray(joint_paths(rig))
+    skeleton = _define_skeleton(stage, root.GetPath().AppendChild(SKELETON), rig, joints)
+    animation = _define_animation(stage, root.GetPath().AppendChild(ANIMATION), rig, pose, joints)
+    UsdSkel.BindingAPI.Apply(skeleton.GetPrim()).CreateAnimationSourceRel().SetTargets([animation.GetPath()])
+
+    UsdGeom.Scope.Define(stage, root.GetPath().AppendChild("Geometry"))
+    UsdGeom.Scope.Define(stage, root.GetPath().AppendChild("Materials"))
+    for group, part in mesh.parts.items():
+        material = _define_material(stage, root.GetPath().AppendPath(f"Materials/{group}"), materials[group])
+        _define_mesh(stage, root.GetPath().AppendPath(f"Geometry/{group}"), part, skeleton, material)
+    _author_extents_hint(root, rig, pose, mesh)
+    return stage
+
+
+def write_usd(path: str | Path, rig: Rig, pose: Pose, mesh: CreatureMesh,
+              materials: Mapping[str, MaterialParams]) -> None:
+    """Write the creature to ``path`` (``.usda``, ``.usdc`` or ``.usdz``), atomically.
+
+    The file is built under a temporary name in the same folder and renamed,
+    so an interrupted export never leaves a half-written asset. Parameters
+    and errors are those of :func:`build_stage`; a path with another suffix
+    is a ValueError.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in USD_SUFFIXES:
+        raise ValueError(f"{path}: expected one of {', '.join(USD_SUFFIXES)}, got {suffix or '(none)'!r}")
+    stage = build_stage(rig, pose, mesh, materials)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=path.parent, prefix=f".{path.name}.tmp-") as tmp:
+        if suffix == ".usdz":
+            layer = Path(tmp, path.stem + ".usdc")
+            stage.GetRootLayer().Export(str(layer))
+            written = Path(tmp, path.name)
+            if not UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(str(layer)), str(written)):
+                raise OSError(f"{path}: could not write the usdz package")
+        else:
+            written = Path(tmp, path.name)
+            stage.GetRootLayer().Export(str(written))
+        os.replace(written, path)
+
+
+# ---------------------------------------------------------------- prims
+
+
+def _matrices(m: np.ndarray) -> Vt.Matrix4dArray:
+    """Column-vector (N, 4, 4) matrices as USD's row-vector matrices."""
+    return Vt.Matrix4dArray.FromNumpy(np.ascontiguousarray(np.swapaxes(m, -1, -2), dtype=np.float64))
+
+
+def _define_skeleton(stage: Usd.Stage, path: Sdf.Path, rig: Rig, joints: Vt.TokenArray) -> UsdSkel.Skeleton:
+    skeleton = UsdSkel.Skeleton.Define(stage, path)
+    skeleton.CreateJointsAttr(joints)
+    skeleton.CreateJointNamesAttr(Vt.TokenArray(list(rig.names)))
+    skeleton.CreateBindTransformsAttr(_matrices(rig.rest_world))
+    skeleton.CreateRestTransformsAttr(_matrices(rig.rest_local))
+    return skeleton
+
+
+def _define_animation(stage: Usd.Stage, path: Sdf.Path, rig: Rig, pose: Pose,
+                      joints: Vt.TokenArray) -> UsdSkel.Animation:
+    """SkelAnimation with translations, rotations and scales at every frame."""
+    animation = UsdSkel.Animation.Define(stage, path)
+    animation.CreateJointsAttr(joints)
+    local = local_transforms(rig, pose.world)
+    decomposed = [UsdSkel.DecomposeTransforms(_matrices(local_f)) for local_f in local]
+    rotations = _continuous(np.stack([np.asarray(r) for _, r, _ in decomposed]))
+    attrs = (animation.CreateTranslationsAttr(), animation.CreateRotationsAttr(), animation.CreateScalesAttr())
+    for f, frame in enumerate(pose.frames):
+        time = Usd.TimeCode(float(frame))
+        translations, _, scales = decomposed[f]
+        attrs[0].Set(translations, time)
+        attrs[1].Set(Vt.QuatfArray.FromNumpy(rotations[f]), time)
+        attrs[2].Set(scales, time)
+    return animation
+
+
+def _continuous(quaternions: np.ndarray) -> np.ndarray:
+    """Flip signs so that each joint's quaternion stays on one hemisphere.
+
+    Parameters
+    ----------
+    quaternions : array, shape (F, J, 4)
+
+    Returns
+    -------
+    array of float32, shape (F, J, 4); ``q[f]`` and ``q[f - 1]`` have a
+    non-negative dot product, so interpolation takes the short way.
+    """
+    dots = np.einsum("fjc,fjc->fj", quaternions[1:], quaternions[:-1])
+    signs = np.cumprod(np.where(dots < 0, -1.0, 1.0), axis=0)
+    flipped = quaternions.astype(np.float32)
+    flipped[1:] *= signs[..., None]
+    return flipped
+
+
+def _define_material(stage: Usd.Stage, path: Sdf.Path, params: MaterialParams) -> UsdShade.Material:
+    """UsdPreviewSurface of the chitin: dielectric, coloured base, its gloss.
+
+    Mitsuba's ``alpha`` (the GGX width) is the square of UsdPreviewSurface's
+    perceptual ``roughness``.
+    """
+    material = UsdShade.Material.Define(stage, path)
+    shader = UsdShade.Shader.Define(stage, path.AppendChild("PreviewSurface"))
+    shader.CreateIdAttr("UsdPreviewSurface")
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(*params.color))
+    shader.CreateInput("roughness", Sdf.ValueTypeNames.Float).Set(float(np.sqrt(params.roughness)))
+    shader.CreateInput("metallic", Sdf.ValueTypeNames.Float).Set(0.0)
+    shader.CreateInput("ior", Sdf.ValueTypeNames.Float).Set(float(params.ior))
+    material.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
+    return material
+
+
+def _define_mesh(stage: Usd.Stage, path: Sdf.Path, part: PartMesh, skeleton: UsdSkel.Skeleton,
+                 material: UsdShade.Material) -> UsdGeom.Mesh:
+    """Rest-pose triangle mesh, each vertex bound to its joint with weight 1."""
+    mesh = UsdGeom.Mesh.Define(stage, path)
+    points = Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(part.positions, dtype=np.float32))
+    mesh.CreatePointsAttr(points)
+    mesh.CreateNormalsAttr(Vt.Vec3fArray.FromNumpy(np.ascontiguousarray(part.normals, dtype=np.float32)))
+    mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(part.faces), 3, dtype=np.int32)))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(part.faces.reshape(-1).astype(np.int32)))
+    mesh.CreateSubdivisionSchemeAttr(UsdGeom.Tokens.none)
+    mesh.CreateExtentAttr(UsdGeom.Mesh.ComputeExtent(points))
+
+    binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
+    binding.CreateSkeletonRel().SetTargets([skeleton.GetPath()])
+    binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1.0))
+    binding.CreateJointIndicesPrimvar(False, 1).Set(Vt.IntArray.FromNumpy(part.vertex_joint.astype(np.int32)))
+    binding.CreateJointWeightsPrimvar(False, 1).Set(Vt.FloatArray.FromNumpy(np.ones(len(part.positions), np.float32)))
+
+    UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(material)
+    return mesh
+
+
+def _author_extents_hint(root: UsdSkel.Root, rig: Rig, pose: Pose, mesh: CreatureMesh) -> None:
+    """Bounds of the posed creature per frame, so readers need not skin to frame it."""
+    model = UsdGeom.ModelAPI.Apply(root.GetPrim())
+    for f, frame in enumerate(pose.frames):
+        skin = skin_matrices(rig, pose.world[f])
+        points = np.concatenate([pose_part(part, skin)[0] for part in mesh.parts.values()])
+        bounds = np.stack([points.min(axis=0), points.max(axis=0)]).astype(np.float32)
+        model.SetExtentsHint(Vt.Vec3fArray.FromNumpy(bounds), Usd.TimeCode(float(frame)))
