@@ -20,5 +20,16 @@ if ! ls /usr/lib/*/libLLVM.so.19* /usr/lib/*/libLLVM-19.so* >/dev/null 2>&1; the
 fi
 
 extra=""
-[ "${1:-}" = "test" ] && extra="[test]"
+if [ "${1:-}" = "test" ]; then
+  extra="[test]"
+  # Outside checks the tests run when present (they skip, saying why, when not):
+  # the Khronos glTF validator (npm) and headless Chromium for the review page.
+  if command -v npm >/dev/null 2>&1 && ! npm ls -g gltf-validator >/dev/null 2>&1; then
+    npm install -g --silent gltf-validator >/dev/null 2>&1 || echo "install.sh: warning: could not install gltf-validator"
+  fi
+  if ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } >/dev/null 2>&1 \
+      || echo "install.sh: warning: could not install chromium"
+  fi
+fi
 python3 -m pip install --quiet --disable-pip-version-check -e ".${extra}"
