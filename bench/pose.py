@@ -46,6 +46,43 @@ def run(creature: CreatureParams, motion: MotionParams) -> tuple[float, float, f
     return t1 - t0, t2 - t1, time.process_time() - c0, rig.n_joints * pose.n_frames
 
 
+def bench_master(repeat: int) -> None:
+    """Time posing the 750-leg millipede from 6 master legs per side for 240 frames.
+
+    Build (controls, sparse leg weights) once, then pose from keys on the
+    master legs (feet lifting in turn) and the head; prints the median.
+    """
+    import numpy as np
+
+    from rig.master import MasterRig
+
+    creature = SHOTS["illacme_750_legs"][0]
+    rig = build_rig(creature)
+    t0 = time.perf_counter()
+    master = MasterRig.from_rig(rig, creature, n_master_legs=6)
+    build = time.perf_counter() - t0
+    keys = master.new_keys()
+    for i, ctrl in enumerate(master.leg_controls):
+        for frame in range(1 + 8 * (i % 6), FRAMES[1] + 1, 48):
+            keys.set(ctrl, frame, [0.0, 0.0, 0.0])
+            keys.set(ctrl, frame + 12, [0.0, 0.0005, 0.0005])
+    keys.set(master.spine_controls[0], 1, [0.0, 0.0, 0.0])
+    keys.set(master.spine_controls[0], FRAMES[1], [0.0, 0.002, -0.001])
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            pose = master.pose(keys, FRAMES, FPS)
+        times.append(time.perf_counter() - t0)
+    pose_s = statistics.median(times)
+    legs, masters = len(rig.legs), len(master.leg_controls)
+    print(f"master rig: {legs} legs from {masters} master legs ({masters // 2} per side), "
+          f"{pose.n_frames} frames: build {build:.3f} s, pose {pose_s:.3f} s "
+          f"({rig.n_joints * pose.n_frames / pose_s:.3e} joint-frames/s, weights nnz {master.leg_weights.nnz}, "
+          f"all feet {np.ptp(pose.positions[:, rig.feet, 1]):.2g} m of lift range)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5)
@@ -62,6 +99,7 @@ def main() -> None:
         print(f"{name:24s} {legs:5d} {build:8.3f} {solve:8.3f} {total:8.3f} {cpu:7.3f} {jf / total:15.3e}")
     print(f"(median of {args.repeat} runs, {FRAMES[1] - FRAMES[0] + 1} frames each; target: illacme_750_legs total < 1 s;")
     print(" cpu s is the process's CPU time: on a shared machine it shows what an idle one would take)")
+    bench_master(args.repeat)
 
 
 if __name__ == "__main__":

@@ -556,12 +556,12 @@ class MasterRig:
     @staticmethod
     def _blend_limb(mode: LimbMode, ik_weight: np.ndarray, fk, ik) -> tuple[np.ndarray, np.ndarray]:
         """Group rotations of a limb: FK, IK or their slerp by ``ik_weight``."""
-        if mode is LimbMode.FK:
+        w = np.clip(ik_weight, 0.0, 1.0)
+        if mode is LimbMode.FK or (mode is LimbMode.BLEND and (w == 0).all()):
             return fk()
-        if mode is LimbMode.IK:
+        if mode is LimbMode.IK or (mode is LimbMode.BLEND and (w == 1).all()):
             return ik()
         (f1, f2), (i1, i2) = fk(), ik()
-        w = np.clip(ik_weight, 0.0, 1.0)
         return slerp_matrices(f1, i1, w), slerp_matrices(f2, i2, w)
 
 
