@@ -94,8 +94,15 @@ def _positive_float(text: str) -> float:
     return value
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse whose errors are one ``error:`` line and status 2 (via :func:`cli_main`)."""
+
+    def error(self, message: str):
+        raise UsageError(message)
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="render-review", description=__doc__.splitlines()[0])
+    p = _Parser(prog="render-review", description=__doc__.splitlines()[0])
     p.add_argument("configs", nargs="+", help="shot YAML files")
     p.add_argument("--out", required=True, help="output folder of the review (page: <out>/index.html)")
     p.add_argument("--baseline", default=None, help="an earlier review's --out folder to compare with")

@@ -106,6 +106,7 @@ def test_page_shows_every_shot_in_chromium(reviews):
     [
         (["--frames", "0"], "error: --frames: expected a whole number of frames >= 1"),
         (["--scale", "-1"], "error: --scale: expected a factor in (0, 4]"),
+        (["--quality", "best"], "error: argument --quality: invalid choice"),
         (["--baseline", "/nonexistent/review"], "error: --baseline: /nonexistent/review is not a folder"),
     ],
 )
