@@ -6,10 +6,11 @@ creature:
   leg_joints: 4
   length: 0.12
 motion:
-  path: {points: [[0.0, 0.0], [0.05, 0.12], [-0.05, 0.26], [0.0, 0.4]], closed: false}
+  # start: the head begins 0.14 m along the path, so the whole body lies on the S-curve
+  path: {points: [[0.0, 0.0], [0.05, 0.12], [-0.05, 0.26], [0.0, 0.4]], closed: false, start: 0.14}
   speed: 0.008              # m/s: slow enough that every swing spans several frames
   gait: {duty_factor: 0.7, wave: direct}
-camera: {mode: track}
+camera: {mode: track, offset: [0.16, 0.065, 0.1]}   # metres from the body centre
 render:
   resolution: [640, 360]
   spp: 64
