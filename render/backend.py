@@ -282,6 +282,15 @@ def _to_mitsuba(value, mi, key: str = ""):
     return value
 
 
+def _set_buffer(params, key: str, values: np.ndarray) -> None:
+    """Write a flat mesh buffer in the parameter's own array type.
+
+    The type differs by variant (``mi.Float`` in the JIT variants, a dynamic
+    ``ArrayXf`` in the scalar ones), so it is taken from the current value.
+    """
+    params[key] = type(params[key])(np.ascontiguousarray(values).ravel())
+
+
 def _mesh(entry: dict, mi):
     """A ``mi.Mesh`` from a ``MESH_TYPE`` entry; vertex ``(joint, part)`` ids go in the UVs.
 
@@ -301,12 +310,10 @@ def _mesh(entry: dict, mi):
         has_vertex_texcoords=True,
     )
     params = mi.traverse(mesh)
-    params["vertex_positions"] = mi.Float(positions.ravel())
-    params["vertex_normals"] = mi.Float(np.asarray(entry["normals"], dtype=np.float32).ravel())
-    params["vertex_texcoords"] = mi.Float(
-        (np.asarray(entry["ids"], dtype=np.float32) + 1.0).ravel()
-    )
-    params["faces"] = mi.UInt32(faces.ravel())
+    _set_buffer(params, "vertex_positions", positions)
+    _set_buffer(params, "vertex_normals", np.asarray(entry["normals"], dtype=np.float32))
+    _set_buffer(params, "vertex_texcoords", np.asarray(entry["ids"], dtype=np.float32) + 1.0)
+    _set_buffer(params, "faces", faces)
     params.update()
     return mesh
 
@@ -363,9 +370,8 @@ class Renderer:
         positions, normals : array, shape (V, 3)
         """
         start = time.perf_counter()
-        mi = self._mi
-        self.params[f"{key}.vertex_positions"] = mi.Float(np.asarray(positions, np.float32).ravel())
-        self.params[f"{key}.vertex_normals"] = mi.Float(np.asarray(normals, np.float32).ravel())
+        _set_buffer(self.params, f"{key}.vertex_positions", np.asarray(positions, np.float32))
+        _set_buffer(self.params, f"{key}.vertex_normals", np.asarray(normals, np.float32))
         self._pending_update += time.perf_counter() - start
 
     def set_camera(self, origin: np.ndarray, target: np.ndarray, up=(0.0, 1.0, 0.0)) -> None:

@@ -160,3 +160,16 @@ def test_cli_bad_config_key_is_one_line_and_status_2(tmp_path, capsys):
     assert walk_main([str(config)]) == 2
     err = capsys.readouterr().err.strip()
     assert "render.sppp" in err and "\n" not in err
+
+
+def test_scalar_fallback_variant_renders_the_same_picture(rendered, tmp_path):
+    """The fallback (no usable libLLVM) renders the same scene: same ids, close beauty."""
+    shot, _, _ = rendered
+    scalar = tiny_shot(tmp_path, variant="scalar_rgb", frames=[2, 2])
+    report = render_sequence(plan_shot(scalar), progress=False)
+    assert report.rendered == [2]
+    a, b = read_exr(frame_path(shot, 2)), read_exr(frame_path(scalar, 2))
+    assert (a["partid"] > 0).mean() > 0.05
+    assert np.mean(a["partid"] == b["partid"]) > 0.99  # exact ids, up to a few edge pixels
+    rgb = lambda c: np.stack([c[k] for k in "RGB"])  # noqa: E731
+    assert abs(rgb(a).mean() - rgb(b).mean()) < 0.02  # different sample streams, same scene
