@@ -232,3 +232,20 @@ def test_closed_path_walks_round_more_than_once():
     rig, w = _walk({"kind": "centipede", "segments": 15}, {"path": CIRCLE, "speed": 0.1}, fps=24, frames=(1, 240))
     assert w.s_head[-1] > 1.5 * w.path.length
     assert np.abs(w.pose.positions[:, rig.spine] - (w.path.point(w.spine_arc) + [0, rig.ride_height, 0])).max() < 1e-12
+
+
+@pytest.mark.parametrize(
+    "points",
+    [
+        [[0, 0], [0, 0.02]],  # a path much shorter than the 12 cm creature
+        [[0, 0], [0, 0.05], [0, 0.05], [0.02, 0.1]],  # a duplicated point
+        [[0, 0], [0, 0.05], [0, 0.1], [0, 0.15]],  # collinear points
+    ],
+    ids=["shorter_than_body", "duplicate_point", "collinear"],
+)
+def test_awkward_paths_still_walk_with_the_invariants(tmp_path, points):
+    rig, w = _walk(None, {"path": {"points": points}, "speed": 0.01})
+    cache = _cache(tmp_path, rig, w)
+    assert _planted_slide(cache) < 1e-12
+    lengths = _bone_lengths(cache)
+    assert np.max(np.abs(lengths / lengths[0] - 1)) < 1e-9
