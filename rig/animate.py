@@ -7,12 +7,23 @@ Order of work, all vectorised over frames:
    arc (``rig.gait``);
 4. leg IK to the feet (``rig.ik``);
 5. everything else rides rigidly on its attachment (antennae, maxillae, ...).
+
+Behaviours, each a stage of its own, all off unless configured (or implied
+by the biology):
+- terrain (``motion.terrain``): the path is draped on the heightfield before
+  step 2, footholds are put on the surface (``rig.terrain``);
+- undulation (running centipedes) and lifts move the spine off its path after
+  step 2 (``rig.undulation``, ``rig.lifts``, ``rig.spine.spine_on_curve``);
+  footholds follow the moved body, once per cycle; legs lifted beyond reach
+  leave the ground after step 3;
+- antennae sweep and spring after step 5 (``rig.secondary``).
 """
 
 from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -20,11 +31,15 @@ from .anatomy import leg_joint_words
 from .errors import RigInputError
 from .gait import Gait, RigWarning, resolve_gait, swing_profile
 from .ik import LegChains, solve_legs
+from .lifts import Lifts
 from .params import CreatureParams, MotionParams
 from .path import GroundPath
+from .secondary import secondary_motion
 from .skeleton import Pose, Rig
-from .speed import head_arc_length
-from .spine import spine_on_path
+from .speed import head_arc_length, speed_at
+from .spine import spine_on_curve, spine_on_path
+from .terrain import Terrain, drape
+from .undulation import BodyWave, undulates, wave_amplitude
 
 __all__ = ["animate", "frame_times", "Walk"]
 
@@ -48,6 +63,7 @@ class Walk:
     spine_arc: np.ndarray  # (F, S)
     phase: np.ndarray  # (F, L) step phase in cycles
     targets: np.ndarray  # (F, L, 3) foot targets
+    terrain: Optional[Terrain] = None
 
 
 def animate(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, frames: tuple[int, int]) -> Pose:
@@ -65,24 +81,47 @@ def walk(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, f
     _check_turns(path, creature)
     times = frame_times(fps, frames)
     s_head = head_arc_length(motion.speed, times, start=motion.path.start)
+    terrain = Terrain(motion.terrain) if motion.terrain is not None else None
+    if terrain is not None:
+        span = (s_head.min() - 1.5 * rig.body_length, s_head.max() + 0.5 * rig.body_length)
+        path = drape(path, terrain, span)
 
     rest = rig.rest_positions
     spine_rest = rest[rig.spine]
     bones = np.linalg.norm(np.diff(spine_rest, axis=0), axis=1)
     spine_arc, spine_world = spine_on_path(path, s_head, bones, rig.ride_height)
 
-    F, J = len(times), rig.n_joints
-    world = np.tile(np.eye(4), (F, J, 1, 1))
-    world[:, rig.spine] = spine_world
-    world[:, 0] = _root_world(path, s_head)
-
     words = leg_joint_words(creature)
     chains = LegChains.from_rig(rig, words + ("foot",))
     gait = _gait(rig, creature, motion)
     offsets = gait.offsets(np.arange(len(rig.legs)) // 2, rig.leg_side)
     phase = gait.phase(s_head, offsets)
+    speed = speed_at(motion.speed, times)
+    lifts = Lifts(motion.lifts, spine_rest[0, 2] - spine_rest[:, 2], fps, np.arange(frames[0], frames[1] + 1))
+    moved = _displace_spine(rig, creature, motion, path, terrain, gait, lifts, speed, s_head, spine_arc, bones)
+    shift = None
+    if moved is not None:
+        plain_world = spine_world
+        spine_arc, spine_world = moved
+        shift = _foothold_shift(rig, chains, gait, phase, plain_world, spine_world)
+
+    F, J = len(times), rig.n_joints
+    world = np.tile(np.eye(4), (F, J, 1, 1))
+    world[:, rig.spine] = spine_world
+    world[:, 0] = _root_world(path, s_head if moved is None else spine_arc[:, 0])
+    if moved is not None:  # the root stays one ride height under the moved head
+        world[:, 0, :3, 3] = spine_world[:, 0, :3, 3] - rig.ride_height * _UP
+
     _warn_skipped_swings(s_head, gait, fps)
-    targets, contact = _foot_targets(rig, path, gait, phase, offsets)
+    targets, contact = _foot_targets(rig, path, gait, phase, offsets, shift, terrain)
+    if lifts:
+        carriers = world[:, chains.hip_parent]
+        hips = carriers.copy()
+        hips[..., :3, 3] += np.einsum("flij,lj->fli", carriers[..., :3, :3], chains.hip_offset)
+        targets, contact = lifts.release(
+            spine_rest[0, 2] - rest[rig.legs[:, 0], 2], _leg_slack(chains, rest[rig.legs[:, 0], 1] - rest[rig.feet, 1]),
+            targets, contact, _neutral_feet(rig, chains, carriers), hips, times, offsets,
+        )
 
     solved = solve_legs(chains, world[:, chains.hip_parent], targets)
     _warn_out_of_reach(rig, solved.overreach, frames[0])
@@ -94,8 +133,81 @@ def walk(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, f
         world[:, rig.legs] = leg_world
 
     _ride_rigidly(rig, world, solved=np.concatenate([[0], rig.spine, rig.legs.ravel()]))
+    secondary_motion(rig, world, motion.antennae, times, speed)
     pose = Pose(world=world, contact=contact, fps=float(fps), frame_start=int(frames[0]))
-    return Walk(pose, path, gait, s_head, spine_arc, phase, targets)
+    return Walk(pose, path, gait, s_head, spine_arc, phase, targets, terrain)
+
+
+def _displace_spine(rig, creature, motion, path, terrain, gait, lifts, speed, s_head, plain_arc, bones):
+    """The spine moved off its path by undulation and lifts: ``(arc, world)``, or None if neither acts.
+
+    The displaced curve is the path plus a lateral offset along the path's
+    left and a vertical one; on a terrain it keeps its height above the
+    ground under the offset point.
+    """
+    spine_x = rig.rest_positions[rig.spine[0], 2] - rig.rest_positions[rig.spine, 2]
+    wave = None
+    if undulates(motion.undulation, creature):
+        amplitude = wave_amplitude(motion.undulation, rig.body_length, speed)
+        if amplitude.any():
+            first_leg = spine_x[0] - (rig.rest_positions[rig.legs[0, 0], 2] - rig.rest_positions[rig.spine[0], 2])
+            wave = BodyWave(motion.undulation, gait, rig.body_length, first_leg, amplitude, s_head)
+    if wave is None and not lifts:
+        return None
+
+    def curve(sigma: np.ndarray, head: np.ndarray) -> np.ndarray:
+        point, frame = path.point_and_frame(sigma)
+        x = (head - sigma)[:, None]
+        lateral, vertical = lifts.offset(x) if lifts else (np.zeros_like(x), np.zeros_like(x))
+        if wave is not None:
+            lateral = lateral + wave.offset(x)
+        out = point + lateral * frame[:, :, 0] + (vertical + rig.ride_height) * _UP
+        if terrain is not None:
+            out[:, 1] += terrain.height(out[:, 0], out[:, 2]) - terrain.height(point[:, 0], point[:, 2])
+        return out
+
+    still = lifts.still(spine_x) if lifts else np.ones_like(spine_x)
+    return spine_on_curve(curve, s_head, bones, np.maximum(still, 1e-3), plain_arc)
+
+
+def _neutral_feet(rig: Rig, chains: LegChains, hips: np.ndarray) -> np.ndarray:
+    """Rest foot of every leg carried by its hip parent's transform ``hips`` (F, L, 4, 4), (F, L, 3)."""
+    offset = rig.rest_positions[rig.feet] - rig.rest_positions[chains.hip_parent]
+    return hips[..., :3, 3] + np.einsum("flij,lj->fli", hips[..., :3, :3], offset)
+
+
+def _leg_slack(chains: LegChains, hip_height: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per leg: how far (m) its hip may rise above its rest height ``hip_height`` (L,)
+    before the foot leaves the ground, and its reach (chain length, m); shapes (L,)."""
+    reach = np.linalg.norm(np.diff(chains.chain, axis=1), axis=-1).sum(axis=1)
+    foot = chains.chain[:, -1]
+    ahead = np.hypot(foot[:, 0], foot[:, 2])
+    return np.maximum(np.sqrt(np.maximum(reach**2 - ahead**2, 0.0)) - hip_height, 1e-6), reach
+
+
+def _foothold_shift(rig, chains, gait, phase, plain_world, spine_world):
+    """How far the moved body carries each foothold, as a function of the cycle.
+
+    A foothold moves with the body's displacement in the frame nearest the
+    mid-stance of its cycle (horizontal part only: feet stay on the ground);
+    computed once per cycle, so a planted foot stays put.
+
+    Returns
+    -------
+    callable ``cycles (L, C) -> shift (L, C, 3)``
+    """
+    where = {j: k for k, j in enumerate(rig.spine)}
+    parent = np.array([where[j] for j in chains.hip_parent])
+    delta = _neutral_feet(rig, chains, spine_world[:, parent]) - _neutral_feet(rig, chains, plain_world[:, parent])
+    delta[..., 1] = 0.0
+    legs = np.arange(phase.shape[1])
+
+    def shift(cycles: np.ndarray) -> np.ndarray:
+        mid = cycles + 1.0 - gait.duty_factor / 2  # (L, C)
+        nearest = np.argmin(np.abs(phase[:, :, None] - mid[None]), axis=0)  # (L, C)
+        return delta[nearest, legs[:, None]]
+
+    return shift
 
 
 def _leg_view(world: np.ndarray, legs: np.ndarray) -> np.ndarray:
@@ -134,11 +246,13 @@ def _gait(rig: Rig, creature: CreatureParams, motion: MotionParams) -> Gait:
     return resolve_gait(motion.gait, creature, spacing, name)
 
 
-def _foot_targets(rig: Rig, path: GroundPath, gait: Gait, phase: np.ndarray, offsets: np.ndarray):
+def _foot_targets(rig: Rig, path: GroundPath, gait: Gait, phase: np.ndarray, offsets: np.ndarray, shift=None, terrain=None):
     """World foot targets (F, L, 3) and contact flags (F, L).
 
     Foothold ``n`` of a leg is its neutral (rest) foot position when the head is
-    at mid-stance of cycle ``n``; a stance foot stays on its foothold.
+    at mid-stance of cycle ``n`` (moved by ``shift(n)`` when the body is off its
+    path, put on the ``terrain`` surface when given); a stance foot stays on
+    its foothold, a swing foot clears the terrain.
     """
     rest = rig.rest_positions
     foot_rest = rest[rig.feet] - rest[rig.spine[0]]  # relative to the head tip, body frame
@@ -152,7 +266,10 @@ def _foot_targets(rig: Rig, path: GroundPath, gait: Gait, phase: np.ndarray, off
         s_mid = (n + 1.0 - gait.duty_factor / 2 - offsets[:, None]) * gait.stride  # head at mid-stance
         s_foot = s_mid + foot_rest[:, 2, None]
         point, frame = path.point_and_frame(s_foot)
-        return point + frame[..., :, 0] * foot_rest[:, 0, None, None]
+        hold = point + frame[..., :, 0] * foot_rest[:, 0, None, None]
+        if shift is not None:
+            hold = hold + shift(n)
+        return hold if terrain is None else terrain.onto(hold)
 
     # footholds change once per cycle: evaluate each (leg, cycle) once
     first = np.floor(phase.min(axis=0)).astype(int) - 1  # (L,)
@@ -164,6 +281,8 @@ def _foot_targets(rig: Rig, path: GroundPath, gait: Gait, phase: np.ndarray, off
     tau = np.where(in_swing, frac / swing, 1.0)
     progress, height = swing_profile(tau)
     targets = np.where(in_swing[..., None], lift + progress[..., None] * (land - lift), land)
+    if terrain is not None:
+        targets[..., 1] = np.maximum(targets[..., 1], terrain.height(targets[..., 0], targets[..., 2]))
     targets = targets + (gait.step_height * np.where(in_swing, height, 0.0))[..., None] * _UP
     return targets, ~in_swing
 

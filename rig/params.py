@@ -37,6 +37,13 @@ __all__ = [
     "MasterParams",
     "BlendRegion",
     "BlendParams",
+    "UndulationParams",
+    "LiftPart",
+    "LiftParams",
+    "SweepParams",
+    "SpringParams",
+    "AntennaParams",
+    "TerrainParams",
 ]
 
 
@@ -351,12 +358,122 @@ class BlendParams(Strict):
     _weight = field_validator("weight")(_weight_in_range)
 
 
+Keyed = Union[float, Annotated[list[KeyParams], Field(min_length=1)]]
+"""A number held over the shot, or keys ``[{time|frame, value, interpolation}, ...]``."""
+
+
+class UndulationParams(Strict):
+    """``motion.undulation``: the running centipede's lateral body wave (see ``rig.undulation``).
+
+    Off below ``threshold`` body lengths per second, full ``amplitude`` (a
+    fraction of the body length) from ``full_speed``, eased in between.
+    ``enabled`` None: on for centipedes, off for millipedes.
+    """
+
+    enabled: Optional[bool] = None
+    threshold: Annotated[float, Field(ge=0)] = 1.0
+    full_speed: PositiveFloat = 2.5
+    amplitude: Annotated[float, Field(ge=0, le=0.2)] = 0.035
+    waves: Annotated[float, Field(gt=0, le=10)] = 1.6
+    body_lead: float = Field(2.5, description="phase of the body wave minus the leg wave's, rad")
+
+    @model_validator(mode="after")
+    def _speeds_ordered(self) -> "UndulationParams":
+        if self.full_speed <= self.threshold:
+            raise ValueError(f"full_speed ({self.full_speed}) must be above threshold ({self.threshold})")
+        return self
+
+
+class LiftPart(str, Enum):
+    """Which part of the body a lift raises (thesis figure 7)."""
+
+    FRONT = "front"
+    CENTRE = "centre"
+    BACK = "back"
+
+
+class LiftParams(Strict):
+    """One entry of ``motion.lifts``: raise a part of the body (see ``rig.lifts``).
+
+    ``part`` or ``segments`` (``[first, last]``, 0 is the head) picks the
+    region; ``height`` (m) and ``sideways`` (deg, + to the left) are numbers or
+    keys; ``paw`` is the amplitude (m) of the pawing of legs off the ground.
+    """
+
+    part: Optional[LiftPart] = None
+    segments: Optional[tuple[Annotated[int, Field(ge=0)], Annotated[int, Field(ge=0)]]] = None
+    height: Keyed = 0.0
+    sideways: Keyed = 0.0
+    paw: Annotated[float, Field(ge=0)] = 0.0
+
+    @model_validator(mode="after")
+    def _one_region(self) -> "LiftParams":
+        if (self.part is None) == (self.segments is None):
+            raise ValueError("give either part (front | centre | back) or segments [first, last], not both")
+        if self.segments is not None and self.segments[1] < self.segments[0]:
+            raise ValueError(f"segments: last {self.segments[1]} is before first {self.segments[0]}")
+        return self
+
+
+class SweepParams(Strict):
+    """Slow exploring sweep of the antennae: yaw and pitch in degrees, period in seconds."""
+
+    enabled: bool = True
+    yaw: Annotated[float, Field(ge=0, le=80)] = 18.0
+    pitch: Annotated[float, Field(ge=0, le=60)] = 8.0
+    period: PositiveFloat = 3.0
+    ease_in: Annotated[float, Field(ge=0)] = Field(2.0, description="seconds from rest to full sweep")
+    seed: int = 0
+
+
+class SpringParams(Strict):
+    """Damped spring of antennae and rear antenna-legs following head and tail.
+
+    ``stiffness`` in 1/s^2 (the square of the natural angular frequency),
+    ``damping`` as a ratio (1: critical), ``max_angle`` clamps the bend (deg),
+    ``rate`` is the fixed internal integration rate (Hz).
+    """
+
+    stiffness: PositiveFloat = 400.0
+    damping: Annotated[float, Field(gt=0, le=10)] = 0.35
+    max_angle: Annotated[float, Field(gt=0, le=120)] = 60.0
+    rate: Annotated[float, Field(ge=60, le=10000)] = 600.0
+
+
+class AntennaParams(Strict):
+    """``motion.antennae``: exploring sweep (on) and secondary spring motion (off unless given)."""
+
+    sweep: SweepParams = SweepParams()
+    spring: Optional[SpringParams] = None
+
+
+class TerrainParams(Strict):
+    """``motion.terrain``: uneven ground as a heightfield (see ``rig.terrain``).
+
+    Seeded procedural noise (``amplitude`` m, feature ``scale`` m, ``octaves``),
+    or a greyscale ``image`` (black 0, white ``amplitude``) covering ``size``
+    metres centred on ``center`` ``[x, z]``; also read by the renderer.
+    """
+
+    amplitude: Annotated[float, Field(ge=0)] = 0.004
+    scale: PositiveFloat = 0.05
+    octaves: Annotated[int, Field(ge=1, le=8)] = 3
+    seed: int = 0
+    image: Optional[str] = None
+    size: tuple[PositiveFloat, PositiveFloat] = (1.0, 1.0)
+    center: tuple[float, float] = (0.0, 0.0)
+
+
 class MotionParams(Strict):
     path: PathParams = PathParams()
     speed: Union[float, SpeedKeys] = 0.02
     gait: GaitParams = GaitParams()
     master: Optional[MasterParams] = None
     blend: Optional[BlendParams] = None
+    undulation: UndulationParams = UndulationParams()
+    lifts: list[LiftParams] = []
+    antennae: AntennaParams = AntennaParams()
+    terrain: Optional[TerrainParams] = None
 
     @field_validator("speed")
     @classmethod

@@ -1,0 +1,143 @@
+"""Secondary motion of antennae and rear antenna-legs (thesis section 3).
+
+Two layers, both rotating whole joints (bones stay rigid):
+
+1. exploring sweep (antennae only): a slow yaw and pitch of each antenna about
+   its base in the head's frame, two sines of incommensurate periods with
+   seeded phases. Its clock runs with the shot's time while the creature
+   moves and stands still when it stops, so a held pose stays held; it eases
+   in from rest over ``ease_in`` seconds.
+2. spring (antennae and rear antenna-legs, when ``motion.antennae.spring`` is
+   given): a virtual tip follows the chain's tip with a damped spring
+   ``p'' = k (q - p) + c (q' - p')`` (``k`` = stiffness, ``c = 2 damping
+   sqrt(k)``), integrated at a fixed internal ``rate`` from the driver
+   interpolated between frames, so the result does not depend on the frame
+   rate; deterministic (the state starts at rest on the tip). The chain bends
+   towards the virtual tip, the bend spread along its joints and clamped to
+   ``max_angle``, so nothing explodes at high speed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .params import AntennaParams, SpringParams, SweepParams
+from .skeleton import Part, Rig
+
+__all__ = ["antenna_chains", "secondary_motion", "rotation_about"]
+
+_MOVING = 0.02  # body lengths per second at which the sweep clock runs at full rate
+_PITCH_PERIOD = 0.618  # pitch period relative to yaw's
+
+
+def antenna_chains(rig: Rig, parts=(Part.ANTENNA, Part.REAR_ANTENNA)) -> list[tuple[Part, np.ndarray]]:
+    """Joint chains (base to tip) of each antenna and rear antenna, with their part."""
+    chains = []
+    for part in parts:
+        for side in sorted({s for p, s in zip(rig.parts, rig.sides) if p is part}, key=lambda s: s.value):
+            chain = np.array([j for j in range(rig.n_joints) if rig.parts[j] is part and rig.sides[j] is side])
+            chains.append((part, chain))
+    return chains
+
+
+def rotation_about(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rotation matrices about unit ``axis`` (..., 3) by ``angle`` (...) radians, (..., 3, 3)."""
+    x, y, z = axis[..., 0], axis[..., 1], axis[..., 2]
+    c, s = np.cos(angle), np.sin(angle)
+    t = 1.0 - c
+    return np.stack(
+        [
+            np.stack([c + x * x * t, x * y * t - z * s, x * z * t + y * s], -1),
+            np.stack([y * x * t + z * s, c + y * y * t, y * z * t - x * s], -1),
+            np.stack([z * x * t - y * s, z * y * t + x * s, c + z * z * t], -1),
+        ],
+        -2,
+    )
+
+
+def secondary_motion(rig: Rig, world: np.ndarray, params: AntennaParams, times: np.ndarray, speed: np.ndarray) -> None:
+    """Sweep and spring the antenna chains of ``world`` (F, J, 4, 4) in place.
+
+    Parameters
+    ----------
+    times : array, shape (F,); seconds
+    speed : array, shape (F,); head speed, m/s (runs the sweep clock)
+    """
+    chains = antenna_chains(rig)
+    if not chains:
+        return
+    if params.sweep.enabled:
+        clock = _sweep_clock(times, speed / rig.body_length)
+        for i, (part, chain) in enumerate(chains):
+            if part is Part.ANTENNA:
+                _rotate_chain(world, chain, _sweep(world[:, rig.parents[chain[0]], :3, :3], params.sweep, clock, i))
+    if params.spring is not None and len(times) > 1:
+        for _, chain in chains:
+            _spring_chain(world, chain, params.spring, times)
+
+
+def _sweep_clock(times: np.ndarray, bl_per_s: np.ndarray) -> np.ndarray:
+    """Seconds of sweep so far, shape (F,): time, weighted by how much the creature moves."""
+    active = np.minimum(np.abs(bl_per_s) / _MOVING, 1.0)
+    return np.concatenate([[0.0], np.cumsum(0.5 * (active[1:] + active[:-1]) * np.diff(times))])
+
+
+def _sweep(parent: np.ndarray, sweep: SweepParams, clock: np.ndarray, index: int) -> np.ndarray:
+    """World rotation (F, 3, 3) of antenna ``index``'s sweep about its base."""
+    phase = np.random.default_rng([sweep.seed, index]).uniform(0, 2 * np.pi, 2)
+    u = np.clip(clock / sweep.ease_in, 0.0, 1.0) if sweep.ease_in > 0 else np.ones_like(clock)
+    ease = u * u * (3.0 - 2.0 * u)
+    w = 2 * np.pi * clock / sweep.period
+    yaw = ease * np.radians(sweep.yaw) * np.sin(w + phase[0])
+    pitch = ease * np.radians(sweep.pitch) * np.sin(w / _PITCH_PERIOD + phase[1])
+    return rotation_about(parent[..., 1], yaw) @ rotation_about(parent[..., 0], pitch)
+
+
+def _rotate_chain(world: np.ndarray, chain: np.ndarray, rotation: np.ndarray) -> None:
+    """Turn every joint of ``chain`` by ``rotation`` (F, 3, 3) about the chain's base."""
+    joints = world[:, chain]
+    base = joints[:, :1, :3, 3]
+    joints[..., :3, 3] = base + np.einsum("fij,fnj->fni", rotation, joints[..., :3, 3] - base)
+    joints[..., :3, :3] = rotation[:, None] @ joints[..., :3, :3]
+    world[:, chain] = joints
+
+
+def _interpolate(times: np.ndarray, values: np.ndarray, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Linear interpolation of ``values`` (F, ...) at ``at`` (n,), and its slope; shapes (n, ...)."""
+    i = np.clip(np.searchsorted(times, at, side="right") - 1, 0, len(times) - 2)
+    span = (times[i + 1] - times[i]).reshape((-1,) + (1,) * (values.ndim - 1))
+    u = (at - times[i]).reshape(span.shape) / span
+    slope = (values[i + 1] - values[i]) / span
+    return values[i] + u * (values[i + 1] - values[i]), slope
+
+
+def _spring_chain(world: np.ndarray, chain: np.ndarray, spring: SpringParams, times: np.ndarray) -> None:
+    """Bend ``chain`` towards a spring-damped follower of its tip."""
+    base, tip = world[:, chain[0], :3, 3], world[:, chain[-1], :3, 3]
+    h = 1.0 / spring.rate
+    steps = int(np.ceil((times[-1] - times[0]) / h))
+    grid = times[0] + h * np.arange(steps + 1)
+    q, dq = _interpolate(times, tip, grid)
+    k, c = spring.stiffness, 2.0 * spring.damping * np.sqrt(spring.stiffness)
+    p, v = tip[0].copy(), dq[0].copy()
+    path = np.empty_like(q)
+    path[0] = p
+    for n in range(steps):  # semi-implicit Euler: stable for h * sqrt(k) < 1
+        v += h * (k * (q[n + 1] - p) + c * (dq[n] - v))
+        p += h * v
+        path[n + 1] = p
+    follower = path[np.clip(np.rint((times - times[0]) / h).astype(int), 0, steps)]
+    rigid, lagged = tip - base, follower - base
+    axis = np.cross(rigid, lagged)
+    norm = np.linalg.norm(axis, axis=-1)
+    angle = np.minimum(np.arctan2(norm, np.einsum("fi,fi->f", rigid, lagged)), np.radians(spring.max_angle))
+    axis = np.where(norm[:, None] > 1e-15, axis / np.maximum(norm, 1e-300)[:, None], [1.0, 0.0, 0.0])
+    bones = len(chain) - 1
+    rest = np.diff(world[:, chain][..., :3, 3], axis=1)  # (F, bones, 3)
+    point = base
+    for b in range(bones + 1):
+        turn = rotation_about(axis, angle * 2.0 * min(b + 1, bones) / (bones + 1))
+        world[:, chain[b], :3, 3] = point
+        world[:, chain[b], :3, :3] = turn @ world[:, chain[b], :3, :3]
+        if b < bones:
+            point = point + np.einsum("fij,fj->fi", turn, rest[:, b])

@@ -1,0 +1,66 @@
+"""The running centipede's body wave (thesis section 3, Chong et al. 2020).
+
+Above ``threshold`` body lengths per second the trunk bends sideways in a wave
+that travels from head to tail: ``waves`` spatial waves over the body, one
+temporal cycle per step cycle (so the wave advances with distance, like the
+legs), its phase ``body_lead`` rad ahead of the leg wave at the first leg
+pair. The amplitude eases from 0 at ``threshold`` to ``amplitude`` body
+lengths at ``full_speed``, so walking and running blend as the speed changes.
+
+This module only gives the lateral offset of the body from its path, as a
+function of the body coordinate; :func:`rig.spine.spine_on_curve` lays the
+rigid spine on the displaced path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .gait import Gait
+from .params import CreatureParams, UndulationParams
+
+__all__ = ["undulates", "wave_amplitude", "BodyWave"]
+
+_HEAD_SHARE = 0.4  # amplitude at the head tip, relative to the trunk's
+_HEAD_RAMP = 0.2  # body lengths over which the amplitude grows to the trunk's
+
+
+def undulates(params: UndulationParams, creature: CreatureParams) -> bool:
+    """Whether the creature may undulate at all (``enabled``, else: centipedes)."""
+    return creature.is_centipede if params.enabled is None else params.enabled
+
+
+def wave_amplitude(params: UndulationParams, body_length: float, speed: np.ndarray) -> np.ndarray:
+    """Lateral amplitude in metres per frame, shape (F,), from the speed (m/s) (F,)."""
+    bl_per_s = np.abs(speed) / body_length
+    u = np.clip((bl_per_s - params.threshold) / (params.full_speed - params.threshold), 0.0, 1.0)
+    return params.amplitude * body_length * u * u * (3.0 - 2.0 * u)
+
+
+class BodyWave:
+    """Lateral offset of the body from its path.
+
+    Parameters
+    ----------
+    params : UndulationParams
+    gait : Gait; its stride sets the temporal frequency
+    body_length : float
+    first_leg : float; body coordinate (m behind the head tip) of the first leg pair
+    amplitude : array, shape (F,); metres, from :func:`wave_amplitude`
+    s_head : array, shape (F,); head arc length (drives the phase)
+    """
+
+    def __init__(self, params, gait: Gait, body_length: float, first_leg: float, amplitude, s_head):
+        self.k = 2 * np.pi * params.waves / body_length
+        self.length = body_length
+        self.first_leg = first_leg
+        self.lead = params.body_lead
+        self.amplitude = np.asarray(amplitude, float)
+        self.phase = 2 * np.pi * np.asarray(s_head, float) / gait.stride
+
+    def offset(self, x: np.ndarray) -> np.ndarray:
+        """Lateral offset (m, + left) at body coordinates ``x`` (F, n), shape (F, n)."""
+        ramp = np.clip(x / (_HEAD_RAMP * self.length), 0.0, 1.0)
+        envelope = _HEAD_SHARE + (1 - _HEAD_SHARE) * ramp * ramp * (3 - 2 * ramp)
+        wave = np.sin(self.phase[:, None] + self.lead - self.k * (x - self.first_leg))
+        return self.amplitude[:, None] * envelope * wave
