@@ -3,12 +3,21 @@
 Usage::
 
     render-walk [config.yaml] [--frames A-B] [--force] [--no-preview] [--variant V]
+                [--workers N | --scheduler tcp://HOST:PORT] [--chunk N]
+    render-walk config.yaml --farm openjd -o job.yaml [--frames A-B] [--chunk N]
+    render-walk config.yaml --encode-only [--frames A-B]
     render-turntable [config.yaml] [same options]
 
 With no config, the built-in default shot (``scenes/millipede_walk.yaml``) is
 rendered. ``render-turntable`` is ``render-walk`` with ``camera.mode:
 turntable`` and, unless ``--frames`` is given, frames 1 to
 ``camera.orbit_frames``, written as ``<output.name>_turntable.####.exr``. Both print where the time went.
+
+``--workers N`` renders on N local Dask worker processes, ``--scheduler``
+on a running Dask cluster (:mod:`render.farm_dask`), ``--chunk`` frames per
+task. ``--farm openjd -o job.yaml`` renders nothing and writes an Open Job
+Description job template instead (:mod:`render.farm_openjd`); its last step
+runs ``--encode-only``, which writes the preview from the finished frames.
 """
 
 from __future__ import annotations
@@ -21,12 +30,16 @@ from render.backend import VARIANTS, BackendError
 from render.cli_common import UsageError, add_common_args, cli_main
 from render.config import load_shot, rig_errors_in
 from render.defaults import DEFAULT_SCENE
+from render.farm_openjd import MAX_CHUNK, job_template, write_job_template
 from render.film import write_contact_sheet, write_mp4
-from render.sequence import plan_shot, render_sequence
+from render.sequence import frame_path, frames_done, plan_shot, render_sequence
 from render.shot import CameraMode, Shot
 from render.warn import one_line_warnings
 
 __all__ = ["parse_frames", "walk_main", "turntable_main"]
+
+_FARM_CHUNK = 8
+"""Frames per task of a farm job: a task pays for starting Python and loading the scene."""
 
 
 def parse_frames(text: str) -> tuple[int, int]:
@@ -55,7 +68,46 @@ def _parser(prog: str, doc: str) -> argparse.ArgumentParser:
     p.add_argument("--no-preview", dest="preview", action="store_false", default=None,
                    help="do not write the MP4 and the contact sheet")
     p.add_argument("--variant", choices=VARIANTS, default=None, help="Mitsuba variant (default: render.variant)")
+    p.add_argument("--workers", type=int, default=None, metavar="N", help="render on N local Dask worker processes")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="render on the Dask cluster of this scheduler (its workers share output.dir)")
+    p.add_argument("--farm", choices=("openjd",), default=None,
+                   help="write a job template for a render farm (to -o) instead of rendering")
+    p.add_argument("--encode-only", action="store_true",
+                   help="render nothing; write the preview from the finished frames")
+    p.add_argument("-o", "--output", default=None, metavar="job.yaml", help="job template to write (with --farm)")
+    p.add_argument("--chunk", type=int, default=None, metavar="N",
+                   help=f"frames per task (--farm: default {_FARM_CHUNK}; Dask: about 4 tasks per worker)")
     return add_common_args(p)
+
+
+def _check_farm_args(args: argparse.Namespace) -> None:
+    """Refuse flags that do not go together or values out of range.
+
+    Raises
+    ------
+    UsageError
+    """
+    modes = [flag for flag, given in (("--workers", args.workers is not None), ("--scheduler", args.scheduler),
+                                      ("--farm", args.farm), ("--encode-only", args.encode_only)) if given]
+    if len(modes) > 1:
+        raise UsageError(f"{modes[0]} and {modes[1]} do not go together; choose one")
+    if args.farm and not args.output:
+        raise UsageError("--farm openjd: give the job template to write with -o job.yaml")
+    if args.output and not args.farm:
+        raise UsageError("-o: only with --farm openjd (render-walk writes frames to output.dir)")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers: expected at least 1 worker process, got {args.workers}")
+    if args.scheduler is not None and "://" not in args.scheduler:
+        raise UsageError(f"--scheduler: expected an address like tcp://HOST:PORT, got {args.scheduler!r}")
+    if args.chunk is not None:
+        if args.farm is None and args.workers is None and args.scheduler is None:
+            raise UsageError("--chunk: only with --farm, --workers or --scheduler")
+        top = MAX_CHUNK if args.farm else None
+        if args.chunk < 1 or (top and args.chunk > top):
+            raise UsageError(f"--chunk: expected 1 to {top or 'any number of'} frames per task, got {args.chunk}")
+    if args.encode_only and (args.force or args.preview is False):
+        raise UsageError("--encode-only: writes the preview and renders nothing; drop --force and --no-preview")
 
 
 def _turntable(shot: Shot, frames_given: bool) -> Shot:
@@ -70,9 +122,61 @@ def _turntable(shot: Shot, frames_given: bool) -> Shot:
     return shot.model_copy(update={"camera": camera, "render": render, "output": output})
 
 
+def _write_job(args: argparse.Namespace, prog: str, shot: Shot, frames: range) -> int:
+    """``--farm openjd``: write the job template to ``-o``."""
+    out = Path(args.output)
+    if not out.parent.is_dir():
+        raise UsageError(f"-o: folder {str(out.parent)!r} does not exist")
+    template = job_template(shot, args.config, (frames[0], frames[-1]), args.chunk or _FARM_CHUNK,
+                            program=prog, variant=args.variant)
+    print(f"wrote {write_job_template(template, out)} (check: openjd check {out}; run here: openjd run {out})")
+    return 0
+
+
+def _encode_only(shot: Shot, frames: range) -> int:
+    """``--encode-only``: the preview of frames that are all finished."""
+    missing = sorted(set(frames) - set(frames_done(shot, frames)))
+    if missing:
+        raise UsageError(
+            f"--encode-only: {len(missing)} of {len(frames)} frames are not finished (first: frame {missing[0]}, "
+            f"{frame_path(shot, missing[0])}); render them first"
+        )
+    _write_preview(shot, [frame_path(shot, f) for f in frames])
+    return 0
+
+
+def _write_preview(shot: Shot, paths: list) -> None:
+    """The MP4 and the contact sheet of ``paths``, in ``output.dir``."""
+    out = Path(shot.output.dir)
+    mp4 = write_mp4(paths, out / f"{shot.output.name}.mp4", shot.render.fps)
+    sheet = write_contact_sheet(paths, out / f"{shot.output.name}.contact.png")
+    print(f"wrote {mp4} and {sheet}")
+
+
+def _render(args: argparse.Namespace, plan, frames: range | None):
+    """Render in this process, or on Dask with ``--workers``/``--scheduler``.
+
+    Raises
+    ------
+    UsageError
+        If the Dask cluster cannot be reached or used.
+    """
+    if args.workers is None and args.scheduler is None:
+        return render_sequence(plan, frames=frames, force=args.force, variant=args.variant)
+    from render.farm_dask import FarmError, connect, local_cluster, render_on_dask
+
+    try:
+        with local_cluster(args.workers) if args.workers else connect(args.scheduler) as client:
+            return render_on_dask(client, plan, frames=frames, force=args.force, variant=args.variant,
+                                  chunk=args.chunk)
+    except FarmError as err:
+        raise UsageError(f"--scheduler: {err}") from err
+
+
 def _run(argv, turntable: bool) -> int:
     prog = "render-turntable" if turntable else "render-walk"
     args = _parser(prog, __doc__.splitlines()[0]).parse_args(argv)
+    _check_farm_args(args)
     shot_file = load_shot(args.config)
     shot = shot_file.shot
     if turntable:
@@ -84,10 +188,15 @@ def _run(argv, turntable: bool) -> int:
         if first < lo or last > hi:
             raise UsageError(f"--frames: {first}-{last} is outside the shot's frames {lo}-{hi} (render.frames)")
         frames = range(first, last + 1)
+    every = frames or range(shot.render.frames[0], shot.render.frames[1] + 1)
+    if args.encode_only:
+        return _encode_only(shot, every)
     with rig_errors_in(shot_file), one_line_warnings():
         plan = plan_shot(shot)
+    if args.farm:
+        return _write_job(args, prog, shot, every)
     try:
-        report = render_sequence(plan, frames=frames, force=args.force, variant=args.variant)
+        report = _render(args, plan, frames)
     except BackendError as err:
         raise shot_file.error(("render", "variant"), str(err).split(": ", 1)[-1]) from err
     if report.skipped:
@@ -95,12 +204,9 @@ def _run(argv, turntable: bool) -> int:
     if report.rendered:
         print(report.summary())
     preview = shot.output.preview if args.preview is None else args.preview
-    out = Path(shot.output.dir)
     if preview and report.paths:
-        mp4 = write_mp4(report.paths, out / f"{shot.output.name}.mp4", shot.render.fps)
-        sheet = write_contact_sheet(report.paths, out / f"{shot.output.name}.contact.png")
-        print(f"wrote {mp4} and {sheet}")
-    print(f"frames in {out}/{shot.output.name}.####.exr")
+        _write_preview(shot, report.paths)
+    print(f"frames in {shot.output.dir}/{shot.output.name}.####.exr")
     return 0
 
 
