@@ -16,6 +16,7 @@ from typing import Mapping
 import numpy as np
 
 from render.shot import PART_GROUPS, GroundParams, LightParams, Shot
+from rig.terrain import Terrain
 
 __all__ = [
     "CAMERA",
@@ -121,6 +122,55 @@ def _ground(ground: GroundParams, center: np.ndarray, size: float) -> dict:
     }
 
 
+_TERRAIN_CELLS = 400  # most cells along each axis of the finely meshed middle of a terrain
+_TERRAIN_GROWTH = 1.2  # outside the middle, each cell this much wider than the last
+
+
+def _terrain_axis(middle: float, half: float, fine: float, size: float) -> np.ndarray:
+    """Grid lines along one axis: ``fine`` apart within ``middle +- half``, growing out to ``size / 2``."""
+    step = max(fine, 2 * half / _TERRAIN_CELLS)
+    inner = np.linspace(-half, half, int(np.ceil(2 * half / step)) + 1)
+    outer, width, at = [], step, half
+    while at < size / 2:
+        width *= _TERRAIN_GROWTH
+        at = min(at + width, size / 2)
+        outer.append(at)
+    outer = np.array(outer)
+    return middle + np.concatenate([-outer[::-1], inner, outer])
+
+
+def _terrain_ground(terrain, ground: GroundParams, center: np.ndarray, size: float, extent: float) -> dict:
+    """The terrain as a mesh: the square ground of :func:`_ground`, its heights from ``rig.terrain``.
+
+    Finely meshed (a quarter of the terrain's finest feature, at most
+    ``_TERRAIN_CELLS`` cells) over the walk, coarser further out; plain
+    ``ground.color`` without the grid (a mesh entry's material is loaded as it
+    is, so it cannot carry the grid bitmap). The backend stores ``ids + 1`` as
+    UVs; the entry gives ``uv - 1`` so that its UVs lie in [0, 1] and mark no
+    creature in the id pass.
+    """
+    half = max(extent, 0.05)
+    xs = _terrain_axis(float(center[0]), half, terrain.feature / 4, size)
+    zs = _terrain_axis(float(center[2]), half, terrain.feature / 4, size)
+    x, z = np.meshgrid(xs, zs, indexing="ij")  # (nx, nz)
+    positions = np.stack([x, terrain.height(x, z), z], axis=-1).reshape(-1, 3)
+    normals = terrain.normal(x, z).reshape(-1, 3)
+    nx, nz = x.shape
+    v00 = (np.arange(nx - 1)[:, None] * nz + np.arange(nz - 1)[None, :]).ravel()
+    v10, v01, v11 = v00 + nz, v00 + 1, v00 + nz + 1
+    faces = np.concatenate([np.stack([v00, v01, v10], 1), np.stack([v10, v01, v11], 1)])
+    uv = np.stack([(x - xs[0]) / size, (z - zs[0]) / size], axis=-1).reshape(-1, 2)
+    return {
+        "type": MESH_TYPE,
+        "name": "ground",
+        "positions": positions.astype(np.float32),
+        "normals": normals.astype(np.float32),
+        "faces": faces.astype(np.uint32),
+        "ids": uv - 1.0,
+        "bsdf": {"type": "diffuse", "reflectance": _rgb(ground.color)},
+    }
+
+
 def _chitin(material) -> dict:
     """Glossy chitin: rough dielectric coating over a coloured diffuse base."""
     return {
@@ -174,7 +224,7 @@ def scene_dict(shot: Shot, parts: Mapping[str, object], walk_bounds: np.ndarray)
         ``scene``-type dict with keys ``integrator``, ``camera`` (beauty: the
         shot's sampler, box filter), ``camera_aux`` (AOV and id passes:
         stratified without jitter, box filter), ``sky``, ``sun``, ``ground``
-        and one ``creature_<group>`` mesh entry per group present.
+        (a plane at y = 0, or the mesh of ``motion.terrain``) and one ``creature_<group>`` mesh entry per group present.
 
     Raises
     ------
@@ -196,6 +246,8 @@ def scene_dict(shot: Shot, parts: Mapping[str, object], walk_bounds: np.ndarray)
         CAMERA_AUX: _sensor(shot, {"type": "stratified", "sample_count": 1, "jitter": False}, "box"),
         "ground": _ground(render.ground, center, size),
     }
+    if shot.motion.terrain is not None:
+        scene["ground"] = _terrain_ground(Terrain(shot.motion.terrain), render.ground, center, size, extent)
     scene.update(_lights(render.light, center))
     for group, part in parts.items():
         if group not in PART_GROUPS:

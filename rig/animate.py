@@ -84,7 +84,8 @@ def walk(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, f
     terrain = Terrain(motion.terrain) if motion.terrain is not None else None
     if terrain is not None:
         span = (s_head.min() - 1.5 * rig.body_length, s_head.max() + 0.5 * rig.body_length)
-        path = drape(path, terrain, span)
+        feet = np.abs(rig.rest_positions[rig.feet, 0]).mean() if len(rig.legs) else 0.0
+        path = drape(path, terrain, span, feet)
 
     rest = rig.rest_positions
     spine_rest = rest[rig.spine]

@@ -434,7 +434,7 @@ class SpringParams(Strict):
     ``rate`` is the fixed internal integration rate (Hz).
     """
 
-    stiffness: PositiveFloat = 400.0
+    stiffness: PositiveFloat = 150.0
     damping: Annotated[float, Field(gt=0, le=10)] = 0.35
     max_angle: Annotated[float, Field(gt=0, le=120)] = 60.0
     rate: Annotated[float, Field(ge=60, le=10000)] = 600.0

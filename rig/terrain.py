@@ -174,21 +174,25 @@ class DrapedPath:
         return self.inner.min_turn_radius()
 
 
-def drape(path: GroundPath, terrain: Terrain, s_range: tuple[float, float]) -> DrapedPath:
+def drape(path: GroundPath, terrain: Terrain, s_range: tuple[float, float], span: float) -> DrapedPath:
     """``path`` lifted onto ``terrain`` over arc lengths ``s_range`` (open paths) or one lap.
 
-    Samples ``_SAMPLES_PER_WAVELENGTH`` points per finest terrain feature. Arc
-    lengths of the result are distances along the surface, counted from the
-    flat path's ``s_range[0]``.
+    Samples ``_SAMPLES_PER_WAVELENGTH`` points per finest terrain feature; each
+    point rises by the mean ground height under it and ``span`` to either
+    side (where the feet stand), so legs on both sides reach the ground alike.
+    Arc lengths of the result are distances along the surface, counted from
+    the flat path's ``s_range[0]``.
 
     Parameters
     ----------
     path : GroundPath; the flat path (``[x, z]`` points on y = 0)
     s_range : (float, float); first and last flat arc length the body covers
+    span : float; sideways distance (m) of the feet from the path
     """
     lo, hi = (0.0, path.length) if path.closed else s_range
     count = int(np.ceil((hi - lo) / (terrain.feature / _SAMPLES_PER_WAVELENGTH))) + 1
     s = np.linspace(lo, hi, max(count, 4), endpoint=not path.closed)
-    points = path.point(s)
-    points[:, 1] += terrain.height(points[:, 0], points[:, 2])
+    points, frame = path.point_and_frame(s)
+    under = points[None] + span * np.array([-1.0, 0.0, 1.0])[:, None, None] * frame[None, :, :, 0]
+    points[:, 1] += terrain.height(under[..., 0], under[..., 2]).mean(axis=0)
     return DrapedPath(GroundPath(points, closed=path.closed), 0.0 if path.closed else lo)
