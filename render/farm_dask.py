@@ -24,6 +24,7 @@ import math
 import threading
 import time
 import uuid
+import warnings
 
 from pathlib import Path
 from typing import Iterator, Sequence
@@ -154,11 +155,16 @@ _PLANNED: dict[str, Plan] = {}
 
 
 def _plan_once(shot: Shot) -> Plan:
-    """``plan_shot(shot)``, computed once per worker process for a run of tasks of one shot."""
+    """``plan_shot(shot)``, computed once per worker process for a run of tasks of one shot.
+
+    Its warnings are silenced: the client showed them when it planned the shot.
+    """
     key = shot.model_dump_json()
     if key not in _PLANNED:
         _PLANNED.clear()
-        _PLANNED[key] = plan_shot(shot)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            _PLANNED[key] = plan_shot(shot)
     return _PLANNED[key]
 
 
