@@ -103,9 +103,10 @@ def _check_farm_args(args: argparse.Namespace) -> None:
     if args.chunk is not None:
         if args.farm is None and args.workers is None and args.scheduler is None:
             raise UsageError("--chunk: only with --farm, --workers or --scheduler")
-        top = MAX_CHUNK if args.farm else None
-        if args.chunk < 1 or (top and args.chunk > top):
-            raise UsageError(f"--chunk: expected 1 to {top or 'any number of'} frames per task, got {args.chunk}")
+        if args.farm and not 1 <= args.chunk <= MAX_CHUNK:
+            raise UsageError(f"--chunk: expected 1 to {MAX_CHUNK} frames per task, got {args.chunk}")
+        if args.chunk < 1:
+            raise UsageError(f"--chunk: expected at least 1 frame per task, got {args.chunk}")
     if args.encode_only and (args.force or args.preview is False):
         raise UsageError("--encode-only: writes the preview and renders nothing; drop --force and --no-preview")
 

@@ -114,6 +114,7 @@ def test_job_template_validates_and_openjd_run_renders_the_shot(tmp_path, tmp_pa
         (["-o", "job.yaml"], "error: -o: only with --farm openjd"),
         (["--farm", "openjd", "-o", "job.yaml", "--chunk", "0"], "error: --chunk: expected 1 to 150 frames"),
         (["--chunk", "2"], "error: --chunk: only with --farm, --workers or --scheduler"),
+        (["--workers", "2", "--chunk", "0"], "error: --chunk: expected at least 1 frame per task, got 0"),
         (["--workers", "0"], "error: --workers: expected at least 1 worker process, got 0"),
         (["--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"], "error: --workers and --scheduler do not go"),
         (["--scheduler", "localhost"], "error: --scheduler: expected an address like tcp://HOST:PORT"),
