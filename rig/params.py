@@ -422,7 +422,7 @@ class SweepParams(Strict):
     yaw: Annotated[float, Field(ge=0, le=80)] = 18.0
     pitch: Annotated[float, Field(ge=0, le=60)] = 8.0
     period: PositiveFloat = 3.0
-    ease_in: Annotated[float, Field(ge=0)] = Field(2.0, description="seconds from rest to full sweep")
+    ease_in: Annotated[float, Field(ge=0)] = Field(2.0, description="seconds of moving from rest to full sweep")
     seed: int = 0
 
 

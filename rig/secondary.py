@@ -5,8 +5,8 @@ Two layers, both rotating whole joints (bones stay rigid):
 1. exploring sweep (antennae only): a slow yaw and pitch of each antenna about
    its base in the head's frame, two sines of incommensurate periods with
    seeded phases. Its clock runs with the shot's time while the creature
-   moves and stands still when it stops, so a held pose stays held; it eases
-   in from rest over ``ease_in`` seconds.
+   moves and stands still when it stops, so a held pose stays held; the
+   antennae rest for the first half of ``ease_in`` seconds, then ease in.
 2. spring (antennae and rear antenna-legs, when ``motion.antennae.spring`` is
    given): a virtual tip follows the chain's tip with a damped spring
    ``p'' = k (q - p) + c (q' - p')`` (``k`` = stiffness, ``c = 2 damping
@@ -69,8 +69,12 @@ def secondary_motion(rig: Rig, world: np.ndarray, params: AntennaParams, times: 
     if params.sweep.enabled:
         clock = _sweep_clock(times, speed / rig.body_length)
         for i, (part, chain) in enumerate(chains):
-            if part is Part.ANTENNA:
-                _rotate_chain(world, chain, _sweep(world[:, rig.parents[chain[0]], :3, :3], params.sweep, clock, i))
+            if part is Part.ANTENNA and clock[-1] > params.sweep.ease_in / 2:
+                moving = clock > params.sweep.ease_in / 2  # frames before are left exactly as they are
+                parent = world[moving, rig.parents[chain[0]], :3, :3]
+                part_world = world[moving]
+                _rotate_chain(part_world, chain, _sweep(parent, params.sweep, clock[moving], i))
+                world[moving] = part_world
     if params.spring is not None and len(times) > 1:
         for _, chain in chains:
             _spring_chain(world, chain, params.spring, times)
@@ -85,8 +89,8 @@ def _sweep_clock(times: np.ndarray, bl_per_s: np.ndarray) -> np.ndarray:
 def _sweep(parent: np.ndarray, sweep: SweepParams, clock: np.ndarray, index: int) -> np.ndarray:
     """World rotation (F, 3, 3) of antenna ``index``'s sweep about its base."""
     phase = np.random.default_rng([sweep.seed, index]).uniform(0, 2 * np.pi, 2)
-    u = np.clip(clock / sweep.ease_in, 0.0, 1.0) if sweep.ease_in > 0 else np.ones_like(clock)
-    ease = u * u * (3.0 - 2.0 * u)
+    u = np.clip(2.0 * clock / sweep.ease_in - 1.0, 0.0, 1.0) if sweep.ease_in > 0 else np.ones_like(clock)
+    ease = u * u * (3.0 - 2.0 * u)  # still for the first half of ease_in, then easing in
     w = 2 * np.pi * clock / sweep.period
     yaw = ease * np.radians(sweep.yaw) * np.sin(w + phase[0])
     pitch = ease * np.radians(sweep.pitch) * np.sin(w / _PITCH_PERIOD + phase[1])
