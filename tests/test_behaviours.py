@@ -9,6 +9,7 @@ import pytest
 from rig.animate import walk
 from rig.binding import build_rig
 from rig.errors import RigInputError
+from rig.invariants import bone_length_change, planted_slide
 from rig.params import CreatureParams, MotionParams, TerrainParams
 from rig.posecache import read_pose_cache, write_pose_cache
 from rig.skeleton import Part
@@ -37,16 +38,11 @@ def _cache(tmp_path, rig, w):
 
 
 def _planted_slide(cache) -> float:
-    feet = cache["world"][..., :3, 3][:, cache["feet"]]
-    both = cache["contact"][1:] & cache["contact"][:-1]
-    return float(np.linalg.norm(np.diff(feet, axis=0), axis=-1)[both].max())
+    return planted_slide(cache["world"], cache["feet"], cache["contact"])
 
 
 def _bone_change(cache) -> float:
-    pos = cache["world"][..., :3, 3]
-    child = np.flatnonzero(cache["parents"] >= 0)
-    lengths = np.linalg.norm(pos[:, child] - pos[:, cache["parents"][child]], axis=-1)
-    return float(np.max(np.abs(lengths / lengths[0] - 1)))
+    return bone_length_change(cache["parents"], cache["world"])
 
 
 def _lateral_spread(w, rig, f) -> float:

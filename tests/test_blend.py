@@ -12,6 +12,7 @@ from rig.animate import animate, walk
 from rig.binding import build_rig
 from rig.blend import blend_poses, joint_weights
 from rig.errors import RigInputError
+from rig.invariants import bone_lengths
 from rig.keys import RigKeys
 from rig.master import MasterRig
 from rig.params import BlendParams, CreatureParams, MotionParams
@@ -42,10 +43,7 @@ def _animate(rig, motion):
         return animate(rig, CREATURE, motion, FPS, FRAMES)
 
 
-def _bone_lengths(parents, world):
-    child = np.flatnonzero(parents >= 0)
-    pos = world[..., :3, 3]
-    return np.linalg.norm(pos[:, child] - pos[:, parents[child]], axis=-1)
+
 
 
 def _master_pose(rig, motion):
@@ -67,7 +65,7 @@ def test_blend_weight_0_is_the_walking_rig_and_1_the_master_rig(rig):
 
 def test_keyed_blend_keeps_bones_rigid_and_feet_above_ground(rig):
     pose = _animate(rig, _motion({"weight": RAMP, "regions": [{"segments": [10, 15], "weight": 0.5}]}))
-    lengths = _bone_lengths(rig.parents, pose.world)
+    lengths = bone_lengths(rig.parents, pose.world)
     rest = np.linalg.norm(rig.rest_local[rig.parents >= 0, :3, 3], axis=-1)
     assert np.max(np.abs(lengths / rest - 1)) < 1e-9
     assert pose.world[:, rig.feet, 1, 3].min() > -1e-12
@@ -142,7 +140,7 @@ def strike(tmp_path_factory):
 
 def test_strike_scene_bones_are_rigid(strike):
     _, _, cache, _ = strike
-    lengths = _bone_lengths(cache["parents"], cache["world"])
+    lengths = bone_lengths(cache["parents"], cache["world"])
     assert np.max(np.abs(lengths / lengths[0] - 1)) < 1e-9
 
 

@@ -7,6 +7,7 @@ import pytest
 
 from rig.binding import build_rig
 from rig.errors import RigInputError
+from rig.invariants import bone_lengths
 from rig.keys import RigKeys
 from rig.master import GroupChain, MasterRig, slerp_matrices
 from rig.params import CreatureParams, Interpolation, LimbMode, LimbModes
@@ -48,9 +49,7 @@ def _pose(master, keys):
 
 
 def _bone_lengths(rig, world):
-    child = np.flatnonzero(rig.parents >= 0)
-    pos = world[..., :3, 3]
-    return np.linalg.norm(pos[:, child] - pos[:, rig.parents[child]], axis=-1)
+    return bone_lengths(rig.parents, world)
 
 
 def _mirror_index(rig):

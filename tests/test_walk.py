@@ -9,6 +9,7 @@ import pytest
 from rig.animate import walk
 from rig.binding import build_rig
 from rig.gait import RigWarning
+from rig.invariants import bone_lengths, planted_slide
 from rig.params import CreatureParams, MotionParams
 from rig.path import GroundPath
 from rig.posecache import POSE_CACHE_KEYS, read_pose_cache, write_pose_cache
@@ -29,17 +30,11 @@ def _cache(tmp_path, rig, w):
 
 
 def _planted_slide(cache) -> float:
-    """Largest movement of any foot between two frames it is planted in."""
-    feet = cache["world"][..., :3, 3][:, cache["feet"]]
-    both = cache["contact"][1:] & cache["contact"][:-1]
-    return float(np.linalg.norm(np.diff(feet, axis=0), axis=-1)[both].max())
+    return planted_slide(cache["world"], cache["feet"], cache["contact"])
 
 
 def _bone_lengths(cache) -> np.ndarray:
-    """Length of every bone (joint to parent) per frame, shape (F, J-1)."""
-    pos = cache["world"][..., :3, 3]
-    child = np.flatnonzero(cache["parents"] >= 0)
-    return np.linalg.norm(pos[:, child] - pos[:, cache["parents"][child]], axis=-1)
+    return bone_lengths(cache["parents"], cache["world"])
 
 
 SHOTS = {
@@ -249,3 +244,14 @@ def test_awkward_paths_still_walk_with_the_invariants(tmp_path, points):
     assert _planted_slide(cache) < 1e-12
     lengths = _bone_lengths(cache)
     assert np.max(np.abs(lengths / lengths[0] - 1)) < 1e-9
+
+
+def test_the_invariant_checks_catch_a_sliding_foot_and_a_stretched_bone(shot):
+    rig, w, cache = shot
+    world = cache["world"].copy()
+    leg = int(np.flatnonzero(cache["contact"][1] & cache["contact"][2])[0])
+    world[2, cache["feet"][leg], 0, 3] += 1e-4  # push a planted foot sideways
+    assert planted_slide(world, cache["feet"], cache["contact"]) == pytest.approx(1e-4, rel=1e-6)
+    from rig.invariants import bone_length_change
+
+    assert bone_length_change(cache["parents"], world) > 1e-3  # its bone stretched
