@@ -231,7 +231,24 @@ def choose_variant(requested: str = "auto") -> str:
     import mitsuba as mi
 
     mi.set_variant(variant)
+    _limit_threads()
     return variant
+
+
+THREADS_ENV = "MYRIAPOD_RENDER_THREADS"
+"""Environment variable: render threads per process (default: all cores).
+Farm workers sharing one machine set it so that they do not oversubscribe it."""
+
+
+def _limit_threads() -> None:
+    value = os.environ.get(THREADS_ENV)
+    if not value:
+        return
+    if not value.isdigit() or int(value) < 1:
+        raise BackendError(f"{THREADS_ENV}: must be a whole number of threads >= 1 (got {value!r})")
+    import drjit as dr
+
+    dr.set_thread_count(int(value))
 
 
 # --------------------------------------------------------------------------- frames

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import threading
 import time
 import uuid
@@ -31,6 +32,7 @@ from typing import Iterator, Sequence
 
 from distributed import Client, LocalCluster, as_completed, get_worker
 
+from render.backend import THREADS_ENV
 from rig.posecache import write_pose_cache
 from render.progress import Progress
 from render.sequence import STAGES, Plan, SequenceReport, frame_path, frames_done, plan_shot, render_sequence
@@ -70,12 +72,16 @@ def local_cluster(workers: int) -> Iterator[Client]:
     ------
     Client
     """
+    # Each worker renders with its share of the cores: Dr.Jit would otherwise
+    # start a thread per core in every worker and oversubscribe the machine.
+    threads = max(1, (os.cpu_count() or 1) // workers)
     with LocalCluster(
         n_workers=workers,
         threads_per_worker=1,
         processes=True,
         resources={RESOURCE: 1},
         dashboard_address=None,
+        env={THREADS_ENV: str(threads)},
     ) as cluster, Client(cluster) as client:
         yield client
 

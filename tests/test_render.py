@@ -173,3 +173,19 @@ def test_scalar_fallback_variant_renders_the_same_picture(rendered, tmp_path):
     assert np.mean(a["partid"] == b["partid"]) > 0.99  # exact ids, up to a few edge pixels
     rgb = lambda c: np.stack([c[k] for k in "RGB"])  # noqa: E731
     assert abs(rgb(a).mean() - rgb(b).mean()) < 0.02  # different sample streams, same scene
+
+
+@pytest.mark.parametrize("value,expected", [("1", "1"), ("zero", "MYRIAPOD_RENDER_THREADS: must be a whole number")])
+def test_render_threads_per_process_can_be_limited(value, expected):
+    """Farm workers on one machine share its cores through MYRIAPOD_RENDER_THREADS."""
+    import subprocess
+    import sys
+
+    code = (
+        "from render.backend import choose_variant, BackendError\n"
+        "try:\n    choose_variant('auto')\nexcept BackendError as e:\n    print(e)\nelse:\n"
+        "    import drjit as dr; print(dr.thread_count())\n"
+    )
+    env = dict(os.environ, MYRIAPOD_RENDER_THREADS=value)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip().startswith(expected), out.stdout + out.stderr
