@@ -32,7 +32,7 @@ def bench_shot(out_dir: str, frames: int, spp: int, width: int, height: int, var
     """The benchmark shot: a 60-segment millipede on the default S-curve, tracked."""
     return Shot.model_validate({
         "creature": {"kind": "millipede", "segments": 60, "length": 0.15},
-        "motion": {"path": {"points": [[0.0, 0.0], [0.05, 0.12], [-0.05, 0.26], [0.0, 0.4]]}, "speed": 0.02},
+        "motion": {"path": {"points": [[0.0, 0.0], [0.05, 0.12], [-0.05, 0.26], [0.0, 0.4]], "start": 0.14}, "speed": 0.008},
         "render": {"resolution": [width, height], "spp": spp, "frames": [1, frames], "variant": variant},
         "output": {"dir": out_dir, "name": "bench", "preview": False, "pose_cache": False},
     })
