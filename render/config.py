@@ -16,7 +16,7 @@ import dataclasses
 import difflib
 import re
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Iterator, get_args
 
@@ -459,9 +459,22 @@ class ShotFile:
 
 
 def load_shot(path: str | Path) -> ShotFile:
-    """Read and validate a shot config file."""
+    """Read and validate a shot config file.
+
+    Relative file names inside the shot (a terrain heightfield image) are
+    taken relative to the config file's folder, as a user writing them expects.
+    """
     path = Path(path)
-    return _load(_read_text(path), path)
+    shot_file = _load(_read_text(path), path)
+    return replace(shot_file, shot=_files_relative_to(shot_file.shot, path.resolve().parent))
+
+
+def _files_relative_to(shot: Shot, folder: Path) -> Shot:
+    terrain = shot.motion.terrain
+    if terrain is None or terrain.image is None or Path(terrain.image).is_absolute():
+        return shot
+    terrain = terrain.model_copy(update={"image": str(folder / terrain.image)})
+    return shot.model_copy(update={"motion": shot.motion.model_copy(update={"terrain": terrain})})
 
 
 def load_shot_text(text: str, name: str = "<string>") -> ShotFile:

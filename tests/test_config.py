@@ -425,3 +425,14 @@ def test_cli_main_entry_point_returns_status(capsys):
 
     assert main(["--verbose"]) == 0
     assert main([]) == 3
+
+
+def test_terrain_image_is_relative_to_the_config_file(tmp_path, monkeypatch):
+    shots = tmp_path / "shots"
+    shots.mkdir()
+    cfg = shots / "shot.yaml"
+    cfg.write_text("motion:\n  terrain: {image: ground.png, amplitude: 0.01}\n")
+    monkeypatch.chdir(tmp_path)
+    assert load_shot("shots/shot.yaml").shot.motion.terrain.image == str(shots.resolve() / "ground.png")
+    cfg.write_text("motion:\n  terrain: {image: /data/ground.png}\n")
+    assert load_shot(cfg).shot.motion.terrain.image == "/data/ground.png"
