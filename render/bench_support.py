@@ -1,0 +1,93 @@
+"""One frame of a planned shot, beauty only, at any spp: for benchmarks.
+
+``bench/render.py --vs-cycles`` renders the same frame many times at different
+sample counts and compares it with another renderer. This module gives it the
+posed meshes and camera of one frame (:func:`frame_inputs`, no Mitsuba) and a
+loaded scene that renders that frame's beauty pass at a given spp and seed
+(:class:`BeautyFrame`, through :class:`render.backend.Renderer`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from render.backend import Renderer, choose_variant
+from render.geometry import pose_part, skin_matrices
+from render.scene import mesh_key, scene_dict
+from render.sequence import Plan
+
+__all__ = ["BeautyFrame", "FrameInputs", "frame_inputs"]
+
+
+@dataclass(frozen=True)
+class FrameInputs:
+    """What one frame of a shot shows, renderer-neutral.
+
+    Attributes
+    ----------
+    scene : dict; :func:`render.scene.scene_dict` of the shot (rest-pose meshes)
+    posed : dict of str to (positions, normals); scene-dict mesh key to its
+        posed vertex buffers, each array of float32, shape (V, 3)
+    origin, target : array, shape (3,); camera position and look-at point
+    """
+
+    scene: dict
+    posed: dict
+    origin: np.ndarray
+    target: np.ndarray
+
+
+def frame_inputs(plan: Plan, frame: int) -> FrameInputs:
+    """Scene dict, posed meshes and camera of ``frame`` (a frame number of the shot).
+
+    Raises
+    ------
+    ValueError
+        If ``frame`` is outside the shot's frames.
+    """
+    frames = [int(f) for f in plan.frames]
+    if frame not in frames:
+        raise ValueError(f"frame {frame} is outside the shot's frames {frames[0]}-{frames[-1]}")
+    i = frame - plan.pose.frame_start
+    points = plan.pose.positions.reshape(-1, 3)
+    scene = scene_dict(plan.shot, plan.mesh.parts, np.stack([points.min(0), points.max(0)]))
+    skin = skin_matrices(plan.rig, plan.pose.world[i])
+    posed = {mesh_key(g): pose_part(part, skin) for g, part in plan.mesh.parts.items()}
+    return FrameInputs(scene, posed, np.asarray(plan.camera.origins[i]), np.asarray(plan.camera.targets[i]))
+
+
+class BeautyFrame:
+    """A Mitsuba scene holding one frame; renders its beauty pass at any spp.
+
+    Parameters
+    ----------
+    inputs : FrameInputs
+    variant : str
+        As ``render.variant`` (``auto`` picks the fastest that works).
+    """
+
+    def __init__(self, inputs: FrameInputs, variant: str = "auto") -> None:
+        self.variant = choose_variant(variant)
+        self._inputs = inputs
+        self._renderer = Renderer(inputs.scene, spp=1, aov_spp=1)
+
+    def render(self, spp: int, seed: int) -> tuple[np.ndarray, float]:
+        """Beauty pass of the frame.
+
+        The meshes are written again before every render, so that the time
+        counts the scene update (BVH rebuild) a frame of an animation pays.
+
+        Returns
+        -------
+        rgb : array of float32, shape (H, W, 3); linear
+        seconds : float; scene update plus beauty render (not the AOV and id passes)
+        """
+        for key, (positions, normals) in self._inputs.posed.items():
+            self._renderer.set_mesh(key, positions, normals)
+        self._renderer.set_camera(self._inputs.origin, self._inputs.target)
+        self._renderer.spp = int(spp)
+        images = self._renderer.render(seed=int(seed))
+        seconds = images.timings["update"] + images.timings["render"]  # update includes set_mesh/set_camera
+        return np.ascontiguousarray(images.rgba[..., :3], dtype=np.float32), seconds
