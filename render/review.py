@@ -30,12 +30,14 @@ import json
 import math
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import imageio.v3 as iio
 
 from render.backend import BackendError
+from rig.animate import walk_gait
 from render.cli_common import UsageError, add_common_args, cli_main
 from render.config import ShotFile, load_shot, rig_errors_in
 from render.diff import SequenceComparison, Status, Thresholds, compare_sequences, load_image, write_difference_images
@@ -180,13 +182,18 @@ def _gait(plan: Plan, shot_dir: Path, frames_dir: Path) -> tuple[str | None, lis
     cache = read_pose_cache(caches[0])
     write_gait_diagram(cache, shot_dir / "gait.png")
     m = gait_measures(cache["contact"], cache["leg_side"], cache["leg_segment"], float(cache["fps"]))
-    gait = plan.shot.motion.gait
+    shot = plan.shot
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the render already reported them
+        gait = walk_gait(plan.rig, shot.creature, shot.motion)
+    speed = shot.motion.speed
+    frequency = f"{abs(speed) / gait.stride:.2f}" if isinstance(speed, (int, float)) else "(speed keyed)"
     rows = [
         ["gait measure", "measured", "configured"],
-        ["stride frequency (Hz)", f"{m.stride_frequency:.2f}", ""],
-        ["duty factor", f"{m.duty_factor:.2f}", "kind's default" if gait.duty_factor is None else f"{gait.duty_factor:.2f}"],
-        ["phase lag (cycles)", f"{m.phase_lag:+.3f}", ""],
-        ["wave direction", m.wave, "kind's default" if gait.wave is None else gait.wave.value],
+        ["stride frequency (Hz)", f"{m.stride_frequency:.2f}", frequency],
+        ["duty factor", f"{m.duty_factor:.2f}", f"{gait.duty_factor:.2f}"],
+        ["phase lag (cycles)", f"{m.phase_lag:+.3f}", f"{gait.lag:+.3f}"],
+        ["wave direction", m.wave, gait.wave.value],
     ]
     return "gait.png", rows
 

@@ -41,7 +41,7 @@ from .spine import spine_on_curve, spine_on_path
 from .terrain import Terrain, drape
 from .undulation import BodyWave, undulates, wave_amplitude
 
-__all__ = ["animate", "frame_times", "Walk"]
+__all__ = ["animate", "frame_times", "walk", "walk_gait", "Walk"]
 
 _UP = np.array([0.0, 1.0, 0.0])
 
@@ -94,7 +94,7 @@ def walk(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, f
 
     words = leg_joint_words(creature)
     chains = LegChains.from_rig(rig, words + ("foot",))
-    gait = _gait(rig, creature, motion)
+    gait = walk_gait(rig, creature, motion)
     offsets = gait.offsets(np.arange(len(rig.legs)) // 2, rig.leg_side)
     phase = gait.phase(s_head, offsets)
     speed = speed_at(motion.speed, times)
@@ -239,7 +239,8 @@ def _root_world(path: GroundPath, s_head: np.ndarray) -> np.ndarray:
     return out
 
 
-def _gait(rig: Rig, creature: CreatureParams, motion: MotionParams) -> Gait:
+def walk_gait(rig: Rig, creature: CreatureParams, motion: MotionParams) -> Gait:
+    """The gait ``walk`` uses: ``motion.gait`` with the kind's defaults filled in and the stride clamped."""
     left = rig.legs[rig.leg_side > 0, 0]
     z = rig.rest_positions[left, 2]
     spacing = float(np.min(np.abs(np.diff(z)))) if len(z) > 1 else creature.length
