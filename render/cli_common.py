@@ -35,8 +35,14 @@ class UsageError(Exception):
 
 
 def add_common_args(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Add the options every console script has (``--verbose``)."""
+    """Add the options every console script has (``--verbose``), and make its
+    command-line errors one line (a UsageError) instead of argparse's usage block."""
     parser.add_argument(_VERBOSE, action="store_true", help="on errors, show the full traceback (for debugging)")
+
+    def one_line_error(message: str):
+        raise UsageError(f"{message} (see {parser.prog} --help)")
+
+    parser.error = one_line_error
     return parser
 
 

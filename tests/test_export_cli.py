@@ -133,3 +133,10 @@ def test_console_script_exits_2_without_traceback(tmp_path):
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert proc.stderr.strip().startswith("error: ") and "creature.kind" in proc.stderr
+
+
+@pytest.mark.parametrize("argv", [["--bogus", "-o", "x.json"], []], ids=["unknown_flag", "missing_output"])
+def test_command_line_errors_are_one_line(capsys, argv):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and err[0].endswith("(see rig-export --help)")
