@@ -27,9 +27,10 @@ import pygltflib as gl
 from scipy.spatial.transform import Rotation
 
 from rig.errors import RigInputError
-from rig.skeleton import Pose, Rig
+from rig.skeleton import Pose, Rig, local_from_world
 
 from .geometry import CreatureMesh, PartMesh
+from .quaternions import continuous_quaternions
 from .shot import MaterialParams
 
 __all__ = ["GLTF_SUFFIXES", "ANIMATION", "trs_from_matrices", "build_gltf", "write_gltf"]
@@ -238,12 +239,9 @@ def _animation(blob: _Blob, rig: Rig, pose: Pose) -> gl.Animation:
     accessor starts at its row. Quaternions keep one hemisphere per joint over
     time so that interpolation between frames takes the short way.
     """
-    parent_world = pose.world[:, np.maximum(rig.parents, 0)]
-    parent_world[:, rig.parents < 0] = np.eye(4)
-    local = np.linalg.inv(parent_world) @ pose.world
-    translation, rotation, scale = trs_from_matrices(np.swapaxes(local, 0, 1))  # (J, F, c)
-    dots = np.einsum("jfc,jfc->jf", rotation[:, 1:], rotation[:, :-1])
-    rotation[:, 1:] *= np.cumprod(np.where(dots < 0, -1.0, 1.0), axis=1)[..., None]
+    translation, rotation, scale = trs_from_matrices(local_from_world(rig.parents, pose.world))  # (F, J, c)
+    rotation = continuous_quaternions(rotation)
+    translation, rotation, scale = (np.swapaxes(a, 0, 1) for a in (translation, rotation, scale))  # (J, F, c)
 
     times = blob.accessor(np.arange(pose.n_frames) / pose.fps, gl.SCALAR, bounds=True)
     animation = gl.Animation(name=ANIMATION)

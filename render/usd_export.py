@@ -28,12 +28,13 @@ import numpy as np
 from pxr import Gf, Kind, Sdf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
 
 from rig.errors import RigInputError
-from rig.skeleton import Pose, Rig
+from rig.skeleton import Pose, Rig, local_from_world
 
 from .geometry import CreatureMesh, PartMesh, pose_part, skin_matrices
+from .quaternions import continuous_quaternions
 from .shot import MaterialParams
 
-__all__ = ["USD_SUFFIXES", "joint_paths", "local_transforms", "build_stage", "write_usd"]
+__all__ = ["USD_SUFFIXES", "joint_paths", "build_stage", "write_usd"]
 
 USD_SUFFIXES = (".usda", ".usdc", ".usdz")
 SKELETON = "Skeleton"
@@ -60,23 +61,6 @@ def joint_paths(rig: Rig) -> list[str]:
         parent = rig.parents[j]
         paths.append(name if parent < 0 else f"{paths[parent]}/{name}")
     return paths
-
-
-def local_transforms(rig: Rig, world: np.ndarray) -> np.ndarray:
-    """Parent-relative transforms ``inv(parent_world) @ world`` per frame.
-
-    Parameters
-    ----------
-    rig : Rig
-    world : array, shape (F, J, 4, 4); joint to world
-
-    Returns
-    -------
-    local : array, shape (F, J, 4, 4); the root's is its world transform
-    """
-    parent_world = world[:, np.maximum(rig.parents, 0)]
-    parent_world[:, rig.parents < 0] = np.eye(4)
-    return np.linalg.inv(parent_world) @ world
 
 
 def build_stage(rig: Rig, pose: Pose, mesh: CreatureMesh,
@@ -174,9 +158,9 @@ def _define_animation(stage: Usd.Stage, path: Sdf.Path, rig: Rig, pose: Pose,
     """SkelAnimation with translations, rotations and scales at every frame."""
     animation = UsdSkel.Animation.Define(stage, path)
     animation.CreateJointsAttr(joints)
-    local = local_transforms(rig, pose.world)
+    local = local_from_world(rig.parents, pose.world)
     decomposed = [UsdSkel.DecomposeTransforms(_matrices(local_f)) for local_f in local]
-    rotations = _continuous(np.stack([np.asarray(r) for _, r, _ in decomposed]))
+    rotations = continuous_quaternions(np.stack([np.asarray(r) for _, r, _ in decomposed])).astype(np.float32)
     attrs = (animation.CreateTranslationsAttr(), animation.CreateRotationsAttr(), animation.CreateScalesAttr())
     for f, frame in enumerate(pose.frames):
         time = Usd.TimeCode(float(frame))
@@ -185,25 +169,6 @@ def _define_animation(stage: Usd.Stage, path: Sdf.Path, rig: Rig, pose: Pose,
         attrs[1].Set(Vt.QuatfArray.FromNumpy(rotations[f]), time)
         attrs[2].Set(scales, time)
     return animation
-
-
-def _continuous(quaternions: np.ndarray) -> np.ndarray:
-    """Flip signs so that each joint's quaternion stays on one hemisphere.
-
-    Parameters
-    ----------
-    quaternions : array, shape (F, J, 4)
-
-    Returns
-    -------
-    array of float32, shape (F, J, 4); ``q[f]`` and ``q[f - 1]`` have a
-    non-negative dot product, so interpolation takes the short way.
-    """
-    dots = np.einsum("fjc,fjc->fj", quaternions[1:], quaternions[:-1])
-    signs = np.cumprod(np.where(dots < 0, -1.0, 1.0), axis=0)
-    flipped = quaternions.astype(np.float32)
-    flipped[1:] *= signs[..., None]
-    return flipped
 
 
 def _define_material(stage: Usd.Stage, path: Sdf.Path, params: MaterialParams) -> UsdShade.Material:

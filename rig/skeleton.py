@@ -20,7 +20,7 @@ from enum import Enum
 
 import numpy as np
 
-__all__ = ["Part", "Side", "Rig", "Pose"]
+__all__ = ["Part", "Side", "Rig", "Pose", "local_from_world"]
 
 
 class Part(str, Enum):
@@ -116,12 +116,7 @@ class Rig:
     @property
     def rest_local(self) -> np.ndarray:
         """Parent-relative rest transforms, shape (J, 4, 4)."""
-        parent_world = np.where(
-            (self.parents >= 0)[:, None, None],
-            self.rest_world[np.maximum(self.parents, 0)],
-            np.eye(4),
-        )
-        return np.linalg.inv(parent_world) @ self.rest_world
+        return local_from_world(self.parents, self.rest_world)
 
     @property
     def rest_positions(self) -> np.ndarray:
@@ -183,6 +178,23 @@ class Pose:
         world = np.broadcast_to(rig.rest_world, (n_frames,) + rig.rest_world.shape).copy()
         contact = np.ones((n_frames, len(rig.legs)), dtype=bool)
         return cls(world=world, contact=contact, fps=fps, frame_start=frame_start)
+
+
+def local_from_world(parents: np.ndarray, world: np.ndarray) -> np.ndarray:
+    """Parent-relative transforms ``inv(parent_world) @ world``.
+
+    Parameters
+    ----------
+    parents : array of int, shape (J,); -1 for a root
+    world : array, shape (..., J, 4, 4)
+
+    Returns
+    -------
+    array, shape (..., J, 4, 4); a root's is its world transform
+    """
+    parent_world = world[..., np.maximum(parents, 0), :, :].copy()
+    parent_world[..., parents < 0, :, :] = np.eye(4)
+    return np.linalg.inv(parent_world) @ world
 
 
 def _check_shape(name: str, arr: np.ndarray, shape: tuple[int, ...]) -> None:
