@@ -13,15 +13,11 @@ import pygltflib as gl
 import pytest
 from scipy.spatial.transform import Rotation
 
-from render.config import load_shot_text
+from export_shot import SMALL_SHOT, TOLERANCE, small_creature
 from render.export_cli import main
-from render.geometry import build_creature_mesh, pose_part, skin_matrices
+from render.geometry import pose_part, skin_matrices
 from render.gltf_export import ANIMATION, GLTF_SUFFIXES, trs_from_matrices, write_gltf
-from rig.animate import animate
-from rig.binding import build_rig
 
-SMALL_SHOT = "creature: {kind: centipede, segments: 15, name: Lithobius}\nrender: {frames: [3, 8], fps: 30}\n"
-TOLERANCE = 1e-5  # metres (and unitless matrix entries): float32 storage through a 20-joint-deep chain
 
 _DTYPE = {gl.FLOAT: np.float32, gl.UNSIGNED_INT: np.uint32, gl.UNSIGNED_SHORT: np.uint16, gl.UNSIGNED_BYTE: np.uint8}
 _WIDTH = {gl.SCALAR: 1, gl.VEC2: 2, gl.VEC3: 3, gl.VEC4: 4, gl.MAT4: 16}
@@ -35,14 +31,7 @@ require('gltf-validator').validateBytes(new Uint8Array(fs.readFileSync(process.a
 """
 
 
-@pytest.fixture(scope="module")
-def creature():
-    shot = load_shot_text(SMALL_SHOT).shot
-    rig = build_rig(shot.creature)
-    pose = animate(rig, shot.creature, shot.motion, shot.render.fps, shot.render.frames)
-    mesh = build_creature_mesh(rig, shot.creature)
-    materials = {group: shot.render.material(group) for group in mesh.parts}
-    return rig, pose, mesh, materials
+creature = pytest.fixture(scope="module")(small_creature)
 
 
 @pytest.fixture(scope="module", params=GLTF_SUFFIXES)

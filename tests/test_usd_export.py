@@ -7,26 +7,15 @@ import numpy as np
 import pytest
 from pxr import Sdf, Tf, Usd, UsdGeom, UsdShade, UsdSkel, UsdValidation
 
-from render.config import load_shot_text
+from export_shot import SMALL_SHOT, TOLERANCE, small_creature
 from render.export_cli import main
-from render.geometry import build_creature_mesh, pose_part, skin_matrices
+from render.geometry import pose_part, skin_matrices
 from render.usd_export import ANIMATION, SKELETON, USD_SUFFIXES, build_stage, joint_paths, write_usd
-from rig.animate import animate
-from rig.binding import build_rig
 from rig.errors import RigInputError
 
-SMALL_SHOT = "creature: {kind: centipede, segments: 15, name: Lithobius}\nrender: {frames: [3, 8], fps: 30}\n"
-TOLERANCE = 1e-5  # metres (and unitless matrix entries): float32 storage through a 20-joint-deep chain
 
 
-@pytest.fixture(scope="module")
-def creature():
-    shot = load_shot_text(SMALL_SHOT).shot
-    rig = build_rig(shot.creature)
-    pose = animate(rig, shot.creature, shot.motion, shot.render.fps, shot.render.frames)
-    mesh = build_creature_mesh(rig, shot.creature)
-    materials = {group: shot.render.material(group) for group in mesh.parts}
-    return rig, pose, mesh, materials
+creature = pytest.fixture(scope="module")(small_creature)
 
 
 @pytest.fixture(scope="module", params=USD_SUFFIXES)

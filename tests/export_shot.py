@@ -1,0 +1,19 @@
+"""The small animated creature both exporter tests (USD, glTF) write and read back."""
+
+from render.config import load_shot_text
+from render.geometry import build_creature_mesh
+from rig.animate import animate
+from rig.binding import build_rig
+
+SMALL_SHOT = "creature: {kind: centipede, segments: 15, name: Lithobius}\nrender: {frames: [3, 8], fps: 30}\n"
+TOLERANCE = 1e-5  # metres (and unitless matrix entries): float32 storage through a 20-joint-deep chain
+
+
+def small_creature():
+    """``(rig, pose, mesh, materials)`` of ``SMALL_SHOT``, as the exporters take them."""
+    shot = load_shot_text(SMALL_SHOT).shot
+    rig = build_rig(shot.creature)
+    pose = animate(rig, shot.creature, shot.motion, shot.render.fps, shot.render.frames)
+    mesh = build_creature_mesh(rig, shot.creature)
+    materials = {group: shot.render.material(group) for group in mesh.parts}
+    return rig, pose, mesh, materials
