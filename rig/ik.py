@@ -73,13 +73,6 @@ class LegSolution:
     knee: int
     overreach: np.ndarray
 
-    def rotations(self) -> np.ndarray:
-        """Rotation of every leg joint, shape (F, L, K+1, 3, 3)."""
-        n = self.positions.shape[2]
-        return np.concatenate(
-            [np.repeat(self.proximal[:, :, None], self.knee, 2), np.repeat(self.distal[:, :, None], n - self.knee, 2)], 2
-        )
-
 
 def _cross_matrix(n: np.ndarray) -> np.ndarray:
     """Cross-product matrices ``[n]x``, shape (..., 3) -> (..., 3, 3)."""
