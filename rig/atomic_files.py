@@ -92,8 +92,10 @@ def atomic_path(path: str | os.PathLike, *, make_parents: bool = True) -> Iterat
     FileNotFoundError
         If the writer left nothing at the temporary path.
     OSError
-        From making the folder, syncing or renaming (disk full, read-only...);
-        the temporary is removed and the final file is unchanged.
+        From the writer, making the folder, syncing or renaming (disk full,
+        read-only...); the temporary is removed, the final file is unchanged,
+        and the error's ``filename`` is the final file when it had none or
+        named the temporary.
     """
     final = Path(path)
     if make_parents:
@@ -105,8 +107,10 @@ def atomic_path(path: str | os.PathLike, *, make_parents: bool = True) -> Iterat
             raise FileNotFoundError(f"{final}: the writer left no file at {tmp.name}")
         _fsync_file(tmp)
         os.replace(tmp, final)
-    except BaseException:
+    except BaseException as err:
         _remove(tmp)
+        if isinstance(err, OSError) and (err.filename is None or err.filename == str(tmp)):
+            err.filename = str(final)  # the user's name for the file, not the vanished temporary's
         raise
     _fsync_folder(final.parent)
 

@@ -52,10 +52,15 @@ __all__ = [
 
 
 class Strict(BaseModel):
-    """Base of every config model: unknown keys are errors, values are frozen."""
+    """Base of every config model: unknown keys are errors, numbers are finite (no NaN or
+    infinity), values are frozen."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
+
+NAME_WORD = 40
+"""Longest word of a rig name (creature name, part, side, type): names stay readable and a joint's
+name well under the 255 characters file formats and tools allow."""
 
 # Anatomical words of the leg joints, proximal to distal (thesis figure 6).
 LEG_JOINT_WORDS = ("coxa", "trochanter", "femur", "tibia", "tarsus", "pretarsus")
@@ -73,36 +78,36 @@ class Taper(Strict):
 
 
 class NamingSides(Strict):
-    left: str = Field("L", min_length=1)
-    right: str = Field("R", min_length=1)
-    center: str = Field("C", min_length=1)
+    left: str = Field("L", min_length=1, max_length=NAME_WORD)
+    right: str = Field("R", min_length=1, max_length=NAME_WORD)
+    center: str = Field("C", min_length=1, max_length=NAME_WORD)
 
 
 class NamingTypes(Strict):
-    joint: str = Field("Jnt", min_length=1)
-    locator: str = Field("Loc", min_length=1)
-    control: str = Field("Ctrl", min_length=1)
+    joint: str = Field("Jnt", min_length=1, max_length=NAME_WORD)
+    locator: str = Field("Loc", min_length=1, max_length=NAME_WORD)
+    control: str = Field("Ctrl", min_length=1, max_length=NAME_WORD)
 
 
 class NamingParts(Strict):
     """Body-part words. Leg joints after the first are named ``leg`` + their word."""
 
-    root: str = Field("Root", min_length=1)
-    head: str = Field("Head", min_length=1)
-    spine: str = Field("Spine", min_length=1)
-    end: str = Field("End", min_length=1)
-    leg: str = Field("Leg", min_length=1)
-    coxa: str = Field("Coxa", min_length=1)
-    trochanter: str = Field("Trochanter", min_length=1)
-    femur: str = Field("Femur", min_length=1)
-    tibia: str = Field("Tibia", min_length=1)
-    tarsus: str = Field("Tarsus", min_length=1)
-    pretarsus: str = Field("Pretarsus", min_length=1)
-    foot: str = Field("Foot", min_length=1)
-    antenna: str = Field("Antenna", min_length=1)
-    maxilla: str = Field("Maxilla", min_length=1)
-    poison_claw: str = Field("PoisonClaw", min_length=1)
-    rear_antenna: str = Field("RearAntenna", min_length=1)
+    root: str = Field("Root", min_length=1, max_length=NAME_WORD)
+    head: str = Field("Head", min_length=1, max_length=NAME_WORD)
+    spine: str = Field("Spine", min_length=1, max_length=NAME_WORD)
+    end: str = Field("End", min_length=1, max_length=NAME_WORD)
+    leg: str = Field("Leg", min_length=1, max_length=NAME_WORD)
+    coxa: str = Field("Coxa", min_length=1, max_length=NAME_WORD)
+    trochanter: str = Field("Trochanter", min_length=1, max_length=NAME_WORD)
+    femur: str = Field("Femur", min_length=1, max_length=NAME_WORD)
+    tibia: str = Field("Tibia", min_length=1, max_length=NAME_WORD)
+    tarsus: str = Field("Tarsus", min_length=1, max_length=NAME_WORD)
+    pretarsus: str = Field("Pretarsus", min_length=1, max_length=NAME_WORD)
+    foot: str = Field("Foot", min_length=1, max_length=NAME_WORD)
+    antenna: str = Field("Antenna", min_length=1, max_length=NAME_WORD)
+    maxilla: str = Field("Maxilla", min_length=1, max_length=NAME_WORD)
+    poison_claw: str = Field("PoisonClaw", min_length=1, max_length=NAME_WORD)
+    rear_antenna: str = Field("RearAntenna", min_length=1, max_length=NAME_WORD)
 
 
 NAMING_FIELDS = ("type", "part", "index", "side", "creature")
@@ -111,7 +116,7 @@ NAMING_FIELDS = ("type", "part", "index", "side", "creature")
 class NamingParams(Strict):
     """Thesis 5.3: type + body part + segment index + side + creature name."""
 
-    template: str = "{type}_{part}{index}_{side}_{creature}"
+    template: str = Field("{type}_{part}{index}_{side}_{creature}", max_length=4 * NAME_WORD)
     sides: NamingSides = NamingSides()
     types: NamingTypes = NamingTypes()
     parts: NamingParts = NamingParts()
@@ -137,7 +142,7 @@ class NamingParams(Strict):
 class CreatureParams(Strict):
     """Anatomy of one creature. What the config leaves out follows ``kind`` (``species``)."""
 
-    name: str = Field("Millipede", min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")
+    name: str = Field("Millipede", min_length=1, max_length=NAME_WORD, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")
     kind: Kind = Kind.MILLIPEDE
     segments: int = Field(40, ge=15, le=400)
     length: PositiveFloat = 0.12
@@ -232,7 +237,13 @@ class PathParams(Strict):
     start: float = Field(0.0, description="arc length (m) of the head at time 0")
 
 
-SpeedKeys = list[tuple[float, float]]
+MAX_SPEED = 10.0
+"""Fastest head speed (m/s), forwards or backwards: 20 times the fastest centipede's."""
+MAX_TIME = 1.0e6
+"""Latest key time (s), about 11 days: beyond it a float32 frame time loses whole frames."""
+Speed = Annotated[float, Field(ge=-MAX_SPEED, le=MAX_SPEED)]
+KeyTime = Annotated[float, Field(ge=-MAX_TIME, le=MAX_TIME)]
+SpeedKeys = list[tuple[KeyTime, Speed]]
 
 
 SpeedKeyed = Union[float, Annotated[list[tuple[float, float]], Field(min_length=1)]]
@@ -477,14 +488,14 @@ class TerrainParams(Strict):
     scale: PositiveFloat = 0.05
     octaves: Annotated[int, Field(ge=1, le=8)] = 3
     seed: int = 0
-    image: Optional[str] = None
+    image: Optional[str] = Field(None, min_length=1, max_length=4096)
     size: tuple[PositiveFloat, PositiveFloat] = (1.0, 1.0)
     center: tuple[float, float] = (0.0, 0.0)
 
 
 class MotionParams(Strict):
     path: PathParams = PathParams()
-    speed: Union[float, SpeedKeys] = 0.02
+    speed: Union[Speed, SpeedKeys] = 0.02
     gait: GaitParams = GaitParams()
     master: Optional[MasterParams] = None
     blend: Optional[BlendParams] = None

@@ -30,8 +30,12 @@ def _speed_keys(speed) -> tuple[np.ndarray, np.ndarray]:
     times : array, shape (K,)
     speeds : array, shape (K,)
     """
-    keys = np.asarray(speed, dtype=float)
-    if keys.ndim == 0:
+    try:
+        keys = np.asarray(speed, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        keys = np.zeros((0, 0))
+    constant = keys.ndim == 0
+    if constant:
         keys = np.array([[0.0, float(keys)]])
     if keys.ndim != 2 or keys.shape[1] != 2 or len(keys) == 0:
         raise RigInputError(
@@ -39,7 +43,9 @@ def _speed_keys(speed) -> tuple[np.ndarray, np.ndarray]:
         )
     bad = np.flatnonzero(~np.isfinite(keys).all(axis=1))
     if bad.size:
-        raise RigInputError(SPEED_KEY + (int(bad[0]),), "must be finite", speed[bad[0]])
+        if constant:
+            raise RigInputError(SPEED_KEY, "must be a finite number", speed)
+        raise RigInputError(SPEED_KEY + (int(bad[0]),), "must be finite", list(speed)[bad[0]])
     stalled = np.flatnonzero(np.diff(keys[:, 0]) <= 0)
     if stalled.size:
         i = int(stalled[0]) + 1

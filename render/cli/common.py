@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import functools
 import importlib.metadata
 import re
@@ -37,6 +38,7 @@ __all__ = [
     "EXIT_LOCKED",
     "EXIT_USAGE",
     "UsageError",
+    "io_error_line",
     "add_common_args",
     "cli_main",
     "one_line_warnings",
@@ -103,6 +105,40 @@ def add_common_args(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     return parser
 
 
+_CAUSES = {
+    errno.ENOSPC: "disk full",
+    errno.EFBIG: "disk full (file too large for the file system or the file-size limit)",
+    errno.EDQUOT: "disk quota exceeded",
+    errno.EACCES: "permission denied",
+    errno.EPERM: "permission denied",
+    errno.EROFS: "read-only file system",
+    errno.ENOENT: "no such file or folder",
+    errno.ENOTDIR: "a part of the path is not a folder",
+    errno.EISDIR: "is a folder, not a file",
+    errno.EIO: "input/output error (a failing disk or network file system?)",
+}
+
+
+def io_error_line(err: OSError) -> str:
+    """One line for a failed read or write: the path, the cause in words, the system's message.
+
+    ``io_error_line(OSError(28, "No space left on device", "out/a.exr"))`` is
+    ``out/a.exr: disk full (No space left on device); free space and rerun: finished files are kept``.
+    """
+    path = err.filename if err.filename is not None else "(path not known)"
+    if err.filename2 is not None:
+        path = f"{path} -> {err.filename2}"
+    cause = _CAUSES.get(err.errno, "could not read or write")
+    system = err.strerror or str(err) or type(err).__name__
+    if err.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT):
+        advice = "; free space and rerun: finished files are kept"
+    elif err.errno in (errno.EACCES, errno.EPERM, errno.EROFS):
+        advice = "; check the permissions (or choose another folder) and rerun"
+    else:
+        advice = ""
+    return " ".join(f"{path}: {cause} ({system}){advice}".splitlines())
+
+
 def run_cli(
     main_fn: Callable[[Sequence[str] | None], int | None],
     argv: Sequence[str] | None = None,
@@ -113,7 +149,9 @@ def run_cli(
 
     InputError (UsageError, ConfigError, ...) and RigInputError print
     ``error: <one line>`` and give ``bad_input_status`` (re-raised with
-    ``--debug``); Ctrl-C prints ``interrupted`` and gives 130.
+    ``--debug``); an OSError (disk full, permission denied, read-only or
+    missing folder) prints ``error: <path>: <cause>`` and gives
+    :data:`EXIT_IO_ERROR`; Ctrl-C prints ``interrupted`` and gives 130.
     """
     args = sys.argv[1:] if argv is None else list(argv)
     try:
@@ -126,6 +164,11 @@ def run_cli(
             raise
         print("error: " + " ".join(str(err).splitlines()), file=sys.stderr)
         return bad_input_status
+    except OSError as err:
+        if _DEBUG in args:
+            raise
+        print("error: " + io_error_line(err), file=sys.stderr)
+        return EXIT_IO_ERROR
     return 0 if status is None else int(status)
 
 

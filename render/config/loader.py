@@ -41,6 +41,9 @@ _UNSET = object()
 _SAFE_TAGS = frozenset(tag for tag in yaml.SafeLoader.yaml_constructors if tag)
 _MERGE_TAG = "tag:yaml.org,2002:merge"
 _SHOT_HINT = "a shot is a mapping with keys " + ", ".join(Shot.model_fields)
+MAX_VALUES = 100_000
+"""Most values (keys, items, aliases counted each time they are used) a shot may hold: far above any
+real shot (the shipped ones have a few hundred), far below what an alias bomb expands to."""
 
 
 class ConfigError(InputError):
@@ -126,9 +129,32 @@ def _short_tag(tag: str) -> str:
     return tag.replace("tag:yaml.org,2002:", "!!", 1)
 
 
+def _check_expanded_size(root: yaml.Node, file: str) -> None:
+    """Refuse a document whose aliases expand to more than :data:`MAX_VALUES` values (an alias bomb).
+
+    The size is counted once per distinct node (aliases share nodes), so the
+    check takes the time of the text, not of its expansion.
+    """
+    sizes: dict[int, int] = {}
+
+    def size(node: yaml.Node) -> int:
+        if id(node) not in sizes:
+            sizes[id(node)] = 0  # an alias of a node being counted: the indexer reports the loop
+            children = [n for pair in node.value for n in pair] if isinstance(node, MappingNode) else (
+                node.value if isinstance(node, SequenceNode) else [])
+            sizes[id(node)] = min(1 + sum(size(child) for child in children), MAX_VALUES + 1)
+        return sizes[id(node)]
+
+    if size(root) > MAX_VALUES:
+        message = (f"holds more than {MAX_VALUES} values once its YAML aliases (*name) are expanded; "
+                   "a shot needs far fewer (is an alias repeated within itself?)")
+        raise ConfigError(file, message, _line(root))
+
+
 def _index_nodes(loader: yaml.SafeLoader, root: yaml.Node, file: str) -> _Index:
     """Record the line of every key and item; refuse foreign tags and duplicate keys."""
     index = _Index(file)
+    _check_expanded_size(root, file)
 
     def check_tag(node: yaml.Node, path: tuple) -> None:
         if node.tag not in _SAFE_TAGS:
@@ -163,7 +189,10 @@ def _index_nodes(loader: yaml.SafeLoader, root: yaml.Node, file: str) -> _Index:
             first_line[key] = index.lines[key_path] = _line(key_node)
             visit(value_node, key_path, above)
 
-    visit(root, (), frozenset())
+    try:
+        visit(root, (), frozenset())
+    except RecursionError:
+        raise ConfigError(file, _TOO_DEEP, _line(root)) from None
     return index
 
 
@@ -178,8 +207,7 @@ def _read_text(path: Path) -> str:
         raise ConfigError(str(path), "no such file") from None
     except IsADirectoryError:
         raise ConfigError(str(path), "is a directory, not a YAML file") from None
-    except OSError as exc:
-        raise ConfigError(str(path), f"cannot read ({exc.strerror})") from None
+    # any other OSError (permission denied, I/O error) is an I/O fault: the console scripts' exit status 74
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -187,15 +215,43 @@ def _read_text(path: Path) -> str:
         raise ConfigError(str(path), f"not a YAML text file (byte 0x{bad:02X} at offset {exc.start} is not UTF-8)") from None
 
 
+def _check_nesting(text: str, file: str) -> None:
+    """Refuse flow lists and mappings (``[[[...]]]``) nested deeper than :data:`MAX_DEPTH`.
+
+    PyYAML's scanner slows down with the square of the flow depth and its
+    composer recurses, so a deep nesting is refused from the tokens alone.
+    """
+    scanner, depth = yaml.SafeLoader(text), 0
+    try:
+        while scanner.check_token():
+            token = scanner.get_token()
+            if isinstance(token, (yaml.FlowSequenceStartToken, yaml.FlowMappingStartToken)):
+                depth += 1
+                if depth > MAX_DEPTH:
+                    raise ConfigError(file, _TOO_DEEP, token.start_mark.line + 1)
+            elif isinstance(token, (yaml.FlowSequenceEndToken, yaml.FlowMappingEndToken)):
+                depth -= 1
+    finally:
+        scanner.dispose()
+
+
 def _compose(text: str, file: str) -> tuple[yaml.SafeLoader, yaml.Node | None]:
     """Parse ``text`` into a node tree (no Python objects yet)."""
     try:
+        _check_nesting(text, file)
         loader = yaml.SafeLoader(text)
         return loader, loader.get_single_node()
     except yaml.reader.ReaderError as exc:
         raise ConfigError(file, f"not a YAML text file (character U+{exc.character:04X} at position {exc.position})") from None
     except yaml.MarkedYAMLError as exc:
         raise _yaml_syntax_error(exc, file) from None
+    except RecursionError:
+        raise ConfigError(file, _TOO_DEEP) from None
+
+
+MAX_DEPTH = 64
+"""Deepest nesting of lists and mappings a shot may have (the shipped ones need 5)."""
+_TOO_DEEP = f"invalid YAML: lists or mappings nested more than {MAX_DEPTH} levels deep (a shot needs fewer than 10)"
 
 
 def _yaml_syntax_error(exc: yaml.MarkedYAMLError, file: str) -> ConfigError:
@@ -213,6 +269,8 @@ def _construct(build, node: yaml.Node, file: str):
         raise _yaml_syntax_error(exc, file) from None
     except (ValueError, TypeError) as exc:
         raise ConfigError(file, f"invalid YAML value: {exc}", _line(node)) from None
+    except RecursionError:
+        raise ConfigError(file, _TOO_DEEP, _line(node)) from None
 
 
 def _empty_error(text: str, file: str) -> ConfigError:

@@ -168,11 +168,11 @@ class RenderParams(Strict):
 
 
 class OutputParams(Strict):
-    dir: str = "out/millipede"
-    name: str = Field("millipede", pattern=r"^[A-Za-z0-9_.-]+$")
+    dir: str = Field("out/millipede", min_length=1, max_length=4096)
+    name: str = Field("millipede", max_length=200, pattern=r"^[A-Za-z0-9_.-]+$")
     preview: bool = True
     pose_cache: bool = True
-    owner: str | None = None  # the EXR header's ``owner``; default: the user who renders
+    owner: str | None = Field(None, max_length=256)  # the EXR header's ``owner``; default: the user who renders
 
 
 class Shot(Strict):
