@@ -240,7 +240,7 @@ class PathParams(Strict):
 MAX_SPEED = 10.0
 """Fastest head speed (m/s), forwards or backwards: 20 times the fastest centipede's."""
 MAX_TIME = 1.0e6
-"""Latest key time (s), about 11 days: beyond it a float32 frame time loses whole frames."""
+"""Latest (and, negated, earliest) speed key time (s): 11.6 days, beyond any shot."""
 Speed = Annotated[float, Field(ge=-MAX_SPEED, le=MAX_SPEED)]
 KeyTime = Annotated[float, Field(ge=-MAX_TIME, le=MAX_TIME)]
 SpeedKeys = list[tuple[KeyTime, Speed]]

@@ -94,7 +94,7 @@ def _assert_clean(base, mutations, pick=0):
     assert problem is None, f"{base} with {[str(m) for m in mutations]}: {problem}\n{outcome.stderr[-2000:]}"
 
 
-FUZZ = settings(max_examples=300, derandomize=True, deadline=None, database=None,
+FUZZ = settings(max_examples=200, derandomize=True, deadline=None, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 

@@ -34,10 +34,10 @@ from render.diff.images import ImageReadError, load_image
 from render.errors import InputError
 from render.frames.exr import ExrReadError, read_exr, write_exr
 from render.frames.film import write_png
-from render.review.store import read_history
-from rig.posecache import read_pose_cache
+from render.review.store import FORMAT, read_history
+from rig.posecache import PoseCacheError, read_pose_cache
 
-REFUSALS = (InputError, ExrReadError, ImageReadError)
+REFUSALS = (InputError, ExrReadError, ImageReadError, PoseCacheError)
 FUZZ = settings(max_examples=40, derandomize=True, deadline=None, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 CHANNELS = {"R": np.full((6, 8), 0.5, np.float16), "G": np.zeros((6, 8), np.float16),
@@ -100,20 +100,24 @@ def originals(tmp_path_factory) -> dict[str, Path]:
         writer.writerow(["frame", "leg", "x", "y"])
         for frame in range(6):
             for leg in ("L1", "R1", "head", "tail"):
-                writer.writerow([frame, leg, 10 + frame, 20 + len(leg)])
+                writer.writerow([frame + 1, leg, 10 + frame, 20 + len(leg)])
     with h5py.File(folder / "sleap.h5", "w") as store:
         store["tracks"] = np.random.default_rng(1).uniform(0, 50, (1, 2, 3, 6))
         store["node_names"] = np.array([b"head", b"L1", b"R1"])
     write_png(folder / "mask.png", np.full((6, 8, 3), 255, np.uint8))
-    (folder / "history.json").write_text(json.dumps({"format": 1, "nights": []}))
-    (folder / "settings.yaml").write_text("likelihood: 0.6\n")
+    (folder / "history.json").write_text(json.dumps({"format": FORMAT, "nights": []}))
+    (folder / "settings.yaml").write_text("tracks: {likelihood: 0.6}\n")
     _write_video(folder / "clip.mp4")
     return {p.name: p for p in folder.iterdir()}
 
 
 def _pose_arrays() -> dict[str, np.ndarray]:
-    return {"world": np.zeros((2, 3, 4, 4), np.float32), "fps": np.float64(24), "frames": np.array([1, 2]),
-            "names": np.array(["a", "b", "c"]), "parents": np.array([-1, 0, 1]), "body_length": np.float64(0.06)}
+    """A pose cache of three joints, one leg, two frames (:data:`rig.posecache.POSE_CACHE_KEYS`)."""
+    world = np.broadcast_to(np.eye(4), (2, 3, 4, 4)).copy()
+    return {"joint_names": np.array(["Root", "Leg", "Foot"]), "parents": np.array([-1, 0, 1]),
+            "rest_local": world[0], "world": world, "fps": np.float64(24), "frame_start": np.int64(1),
+            "feet": np.array([2]), "leg_side": np.array([1]), "leg_segment": np.array([1]),
+            "contact": np.array([[True], [False]]), "body_length": np.float64(0.06)}
 
 
 def _write_video(path: Path) -> None:
@@ -181,7 +185,7 @@ def test_fuzzed_tracks_are_read_or_refused(originals, tmp_path, mutate, name):
                       min_size=4, max_size=4))
 def test_tracks_with_odd_cells_are_read_or_refused(tmp_path, cells):
     path = tmp_path / "t.csv"
-    path.write_text("frame,leg,x,y\n0,L1,1,2\n" + ",".join(cells) + "\n1,R1,3,4\n")
+    path.write_text("frame,leg,x,y\n1,L1,1,2\n" + ",".join(cells) + "\n2,R1,3,4\n")
     assert reads_or_refuses(read_tracks, path)
 
 

@@ -80,7 +80,12 @@ def read_masks(folder: str | os.PathLike) -> np.ndarray:
         raise FootageError(f"--mask: {folder} is not a folder of PNG masks")
     masks = []
     for file in files:
-        pixels = iio.imread(file)
+        try:
+            pixels = np.asarray(iio.imread(file))
+        except (OSError, ValueError, SyntaxError, RuntimeError, IndexError) as err:  # what PIL raises for broken PNGs
+            raise FootageError(f"--mask: {file}: not a readable PNG ({' '.join(str(err).split())[:120]})") from None
+        if pixels.ndim not in (2, 3) or pixels.size == 0:
+            raise FootageError(f"--mask: {file}: not a mask image (array of shape {pixels.shape})")
         masks.append((pixels.max(axis=-1) if pixels.ndim == 3 else pixels) > 127)
     if len({m.shape for m in masks}) != 1:
         raise FootageError(f"--mask: the masks in {folder} differ in size")

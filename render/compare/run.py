@@ -54,7 +54,7 @@ from render.review.gait_diagram import write_side_by_side
 from rig.atomic_files import atomic_path, write_text
 from rig.binding import build_rig
 from rig.gait_analysis import GaitSummary, measure_pose_cache
-from rig.posecache import read_pose_cache
+from rig.posecache import PoseCacheError, read_pose_cache
 
 __all__ = ["CompareInputError", "CompareOptions", "CompareResult", "RenderSide", "compare_with_footage", "format_value",
            "gait_rows", "load_render"]
@@ -115,12 +115,18 @@ def load_render(folder: Path) -> RenderSide:
             channels = read_exr(path)
         except ExrReadError as err:
             raise CompareInputError(str(err)) from None
+        if not {"R", "G", "B"} <= set(channels):
+            raise CompareInputError(f"RENDER_DIR: {path}: no beauty (channels R, G, B); it holds "
+                                    f"{', '.join(sorted(channels))[:120]}")
         rgb.append(display8(np.stack([channels[c] for c in "RGB"], axis=-1), view if view in VIEWS else None))
         silhouettes.append(channels["partid"] > 0 if "partid" in channels else channels.get("A", channels["R"]) > 0.5)
     caches = sorted(folder.glob("*.pose.npz"))
     fps, gait, cache = _DEFAULT_FPS, None, None
     if caches:
-        cache = read_pose_cache(caches[0])
+        try:
+            cache = read_pose_cache(caches[0])
+        except PoseCacheError as err:
+            raise CompareInputError(f"RENDER_DIR: {err}") from None
         fps = float(cache["fps"])
         gait = measure_pose_cache(cache)[1]
     return RenderSide(np.stack(rgb), np.stack(silhouettes), np.array([f for f, _ in numbered]), fps, gait, cache)

@@ -96,6 +96,8 @@ def load_settings(path: str | os.PathLike | None) -> CompareSettings:
             data = yaml.safe_load(stream) or {}
     except OSError as err:
         raise SettingsError(f"--settings: {path}: cannot read ({err.strerror})") from None
+    except UnicodeDecodeError as err:
+        raise SettingsError(f"--settings: {path}: not a YAML text file (byte {err.start} is not UTF-8)") from None
     except yaml.YAMLError as err:
         raise SettingsError(f"--settings: {path}: not YAML ({' '.join(str(err).split())[:120]})") from None
     try:

@@ -91,8 +91,11 @@ def track_format(path: str | os.PathLike) -> str:
     if head.startswith(_HDF5_SIGNATURE):
         import h5py
 
-        with h5py.File(path, "r") as store:
-            return "sleap_h5" if "tracks" in store and "node_names" in store else "dlc_h5"
+        try:
+            with h5py.File(path, "r") as store:
+                return "sleap_h5" if "tracks" in store and "node_names" in store else "dlc_h5"
+        except (OSError, ValueError, KeyError) as err:
+            raise TrackError(f"--tracks: {path}: a broken HDF5 file ({_first_words(err)})") from None
     first = head.decode("utf-8", "replace").splitlines()[0] if head else ""
     cells = [c.strip().lower() for c in first.split(",")]
     if cells and cells[0] == "scorer":
@@ -101,6 +104,16 @@ def track_format(path: str | os.PathLike) -> str:
         return "csv"
     raise TrackError(f"--tracks: {path}: not a DeepLabCut CSV or HDF5, a SLEAP analysis HDF5 "
                      f"or a frame,leg,x,y CSV (first line {first[:60]!r})")
+
+
+_FORMAT_NAMES = {"dlc_csv": "DeepLabCut CSV", "dlc_h5": "DeepLabCut HDF5", "sleap_h5": "SLEAP analysis HDF5",
+                 "csv": "frame,leg,x,y CSV"}
+MAX_FRAME = 10**6
+"""Last footage frame a tracks file may name (11.6 hours at 24 fps)."""
+
+
+def _first_words(err: Exception) -> str:
+    return " ".join(str(err).split())[:100] or type(err).__name__
 
 
 def read_tracks(path: str | os.PathLike, track: str | None = None) -> Tracks:
@@ -121,7 +134,11 @@ def read_tracks(path: str | os.PathLike, track: str | None = None) -> Tracks:
     """
     kind = track_format(path)
     reader = {"dlc_csv": _read_dlc_csv, "dlc_h5": _read_dlc_h5, "sleap_h5": _read_sleap, "csv": _read_csv}[kind]
-    tracks = reader(str(path), track)
+    try:
+        tracks = reader(str(path), track)
+    except (OSError, ValueError, KeyError, IndexError, TypeError, UnicodeDecodeError, csv.Error) as err:
+        # a file that starts like the format and then is not (truncated, corrupt, cells of other kinds)
+        raise TrackError(f"--tracks: {path}: not a readable {_FORMAT_NAMES[kind]} ({_first_words(err)})") from None
     if tracks.n_frames == 0 or not tracks.parts:
         raise TrackError(f"--tracks: {path}: no tracked frames")
     return tracks
@@ -242,8 +259,8 @@ def _read_csv(path: str, track: str | None) -> Tracks:
                 values = (float(row["x"]), float(row["y"]), float(row["likelihood"]) if scored else 1.0)
             except (TypeError, ValueError):
                 raise TrackError(f"--tracks: {path}:{line}: frame, x and y must be numbers") from None
-            if frame < 1:
-                raise TrackError(f"--tracks: {path}:{line}: frame {frame} is below 1 (frames count from 1)")
+            if not 1 <= frame <= MAX_FRAME:
+                raise TrackError(f"--tracks: {path}:{line}: frame {frame} is not in 1..{MAX_FRAME} (frames count from 1)")
             rows.append((frame - 1, (row["leg"] or "").strip(), *values))
     if not rows:
         raise TrackError(f"--tracks: {path}: no tracks")

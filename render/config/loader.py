@@ -145,10 +145,18 @@ def _check_expanded_size(root: yaml.Node, file: str) -> None:
             sizes[id(node)] = min(1 + sum(size(child) for child in children), MAX_VALUES + 1)
         return sizes[id(node)]
 
-    if size(root) > MAX_VALUES:
-        message = (f"holds more than {MAX_VALUES} values once its YAML aliases (*name) are expanded; "
-                   "a shot needs far fewer (is an alias repeated within itself?)")
-        raise ConfigError(file, message, _line(root))
+    if size(root) <= MAX_VALUES:
+        return
+    node, keys = root, []
+    while isinstance(node, MappingNode):  # down to the key whose value is too big
+        big = next(((k, v) for k, v in node.value if sizes[id(v)] > MAX_VALUES and isinstance(k, ScalarNode)), None)
+        if big is None:
+            break
+        keys.append(str(big[0].value))
+        node = big[1]
+    message = (f"holds more than {MAX_VALUES} values once its YAML aliases (*name) are expanded; "
+               "a shot needs far fewer (is an alias repeated within itself?)")
+    raise ConfigError(file, message, _line(node), ".".join(keys))
 
 
 def _index_nodes(loader: yaml.SafeLoader, root: yaml.Node, file: str) -> _Index:

@@ -36,6 +36,8 @@ class CameraMode(str, Enum):
 
 
 Vec3 = tuple[float, float, float]
+MAX_FRAME = 1_000_000
+"""Last frame a shot may have: 11.6 hours at 24 fps, beyond any film and within a 7-digit frame number."""
 
 
 Color = tuple[
@@ -76,7 +78,7 @@ class CameraParams(Strict):
     position: Optional[Vec3] = None
     look_at: Optional[Vec3] = None
     orbit_frames: Annotated[int, Field(ge=2, le=100000)] = 96
-    pose_frame: Optional[Annotated[int, Field(ge=1)]] = None
+    pose_frame: Optional[Annotated[int, Field(ge=1, le=MAX_FRAME)]] = None
     elevation: Annotated[float, Field(ge=-89, le=89)] = 25.0
     distance: Optional[Annotated[float, Field(gt=0)]] = None
 
@@ -136,7 +138,7 @@ class RenderParams(Strict):
     resolution: tuple[Annotated[int, Field(ge=8, le=16384)], Annotated[int, Field(ge=8, le=16384)]] = (640, 360)
     spp: Annotated[int, Field(ge=1, le=65536)] = 64
     fps: Annotated[float, Field(gt=0, le=1000)] = 24.0
-    frames: tuple[Annotated[int, Field(ge=1)], Annotated[int, Field(ge=1)]] = (1, 48)
+    frames: tuple[Annotated[int, Field(ge=1, le=MAX_FRAME)], Annotated[int, Field(ge=1, le=MAX_FRAME)]] = (1, 48)
     variant: Literal["auto", "llvm_ad_rgb", "scalar_rgb"] = "auto"
     sampler: Literal["multijitter", "stratified", "independent"] = "multijitter"
     aov_spp: Annotated[int, Field(ge=1, le=1024)] = 4
