@@ -34,7 +34,7 @@ from render.diff.images import ImageReadError, load_image
 from render.errors import InputError
 from render.frames.exr import ExrReadError, read_exr, write_exr
 from render.frames.film import write_png
-from render.review.store import FORMAT, read_history
+from render.review.store import FORMAT, current_baseline, read_history
 from rig.posecache import PoseCacheError, read_pose_cache
 
 REFUSALS = (InputError, ExrReadError, ImageReadError, PoseCacheError)
@@ -106,6 +106,8 @@ def originals(tmp_path_factory) -> dict[str, Path]:
         store["node_names"] = np.array([b"head", b"L1", b"R1"])
     write_png(folder / "mask.png", np.full((6, 8, 3), 255, np.uint8))
     (folder / "history.json").write_text(json.dumps({"format": FORMAT, "nights": []}))
+    approval = {"night": "2026-01-02", "by": "me", "at": "2026-01-02 03:04:05", "config_hash": "ab" * 8, "note": ""}
+    (folder / "baseline.json").write_text(json.dumps({"shot": "walk", "current": approval, "approvals": [approval]}))
     (folder / "settings.yaml").write_text("tracks: {likelihood: 0.6}\n")
     _write_video(folder / "clip.mp4")
     return {p.name: p for p in folder.iterdir()}
@@ -205,23 +207,32 @@ def test_fuzzed_videos_are_read_or_refused(originals, tmp_path, mutate):
 
 
 @FUZZ
-@given(mutate=byte_mutation(), name=st.sampled_from(["history.json", "settings.yaml"]))
-def test_fuzzed_review_history_and_compare_settings_are_read_or_refused(originals, tmp_path, mutate, name):
-    path = _mutated_copy(originals[name], tmp_path / name, mutate)
-    if name == "history.json":
-        assert reads_or_refuses(read_history, tmp_path)
-    else:
-        assert reads_or_refuses(load_settings, path)
+@given(mutate=byte_mutation(), name=st.sampled_from(["history.json", "baseline.json", "settings.yaml"]))
+def test_fuzzed_review_records_and_compare_settings_are_read_or_refused(originals, tmp_path_factory, mutate, name):
+    root = tmp_path_factory.mktemp("root")
+    folder = root / "baselines" / "walk" if name == "baseline.json" else root
+    folder.mkdir(parents=True, exist_ok=True)
+    path = _mutated_copy(originals[name], folder / name, mutate)
+    read = {"history.json": lambda: read_history(root), "baseline.json": lambda: current_baseline(root, "walk"),
+            "settings.yaml": lambda: load_settings(path)}[name]
+    assert reads_or_refuses(read)
 
 
 # --- render-diff, in-process ------------------------------------------------------------------
 
 
-@FUZZ
-@given(mutate=byte_mutation())
-def test_render_diff_of_a_fuzzed_frame_ends_with_its_status_and_no_traceback(originals, tmp_path, mutate):
-    a = originals["shot.0001.exr"]
-    b = _mutated_copy(a, tmp_path / "b.0001.exr", mutate)
+@settings(FUZZ, max_examples=20)
+@given(mutate=byte_mutation(), sequence=st.booleans())
+def test_render_diff_of_a_fuzzed_frame_ends_with_its_status_and_no_traceback(originals, tmp_path_factory, mutate,
+                                                                             sequence):
+    """Two frames, or two sequences (folders of two frames) whose second frame differs by the mutation."""
+    a_dir, b_dir = tmp_path_factory.mktemp("a"), tmp_path_factory.mktemp("b")
+    names = ["shot.0001.exr", "shot.0002.exr"] if sequence else ["shot.0001.exr"]
+    for name in names:
+        (a_dir / name).write_bytes(originals["shot.0001.exr"].read_bytes())
+        (b_dir / name).write_bytes(originals["shot.0001.exr"].read_bytes())
+    _mutated_copy(originals["shot.0001.exr"], b_dir / names[-1], mutate)
+    a, b = (a_dir, b_dir) if sequence else (a_dir / names[0], b_dir / names[0])
     outcome = run_in_process(diff_cli.main, [str(a), str(b)], 60)
     assert outcome.status in (0, 1, 2, 4), outcome.stderr
     assert "Traceback" not in outcome.stdout + outcome.stderr
@@ -237,6 +248,10 @@ def test_the_originals_are_read(originals):
     assert read_masks(originals["mask.png"].parent).shape == (1, 6, 8)
     assert len(read_video(originals["clip.mp4"])[0]) == 4
     assert read_history(originals["history.json"].parent)["nights"] == []
+    (originals["history.json"].parent / "baselines" / "walk").mkdir(parents=True)
+    (originals["history.json"].parent / "baselines" / "walk" / "baseline.json").write_bytes(
+        originals["baseline.json"].read_bytes())
+    assert current_baseline(originals["history.json"].parent, "walk")["by"] == "me"
     load_settings(originals["settings.yaml"])
     with contextlib.redirect_stdout(io.StringIO()):
         assert run_in_process(diff_cli.main, [str(originals["shot.0001.exr"])] * 2, 60).status == 0

@@ -99,12 +99,24 @@ def read_history(root: Path) -> dict:
     if not path.is_file():
         return {"format": FORMAT, "nights": []}
     try:
-        history = json.loads(path.read_text())
-    except ValueError as err:
+        history = json.loads(path.read_text(encoding="utf-8"))
+    except ValueError as err:  # UnicodeDecodeError included
         raise StoreError(f"{path}: not a nightly history ({err})") from err
     if not isinstance(history, dict) or history.get("format") != FORMAT:
         raise StoreError(f"{path}: not a nightly history (expected format {FORMAT!r})")
+    nights = history.get("nights")
+    if not isinstance(nights, list) or not all(isinstance(n, dict) and isinstance(n.get("id"), str) for n in nights):
+        raise StoreError(f"{path}: a nightly history whose 'nights' is not a list of nights with ids")
     return history
+
+
+def _read_record(path: Path, key: str) -> object:
+    """``key`` of a shot's ``baseline.json``; a StoreError naming the file when it is not such a record."""
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))[key]
+    except (ValueError, KeyError, TypeError) as err:  # not JSON, not UTF-8, not a mapping, key missing
+        raise StoreError(f"{path}: not a baseline record ({type(err).__name__}: "
+                         f"{' '.join(str(err).split())[:80]}); restore it or remove the shot's baseline folder") from None
 
 
 def write_history(root: Path, history: dict) -> Path:
@@ -195,7 +207,7 @@ def current_baseline(root: Path, shot: str) -> dict | None:
     path = root / "baselines" / shot / "baseline.json"
     if not path.is_file():
         return None
-    return json.loads(path.read_text())["current"]
+    return _read_record(path, "current")
 
 
 def baseline_frames(root: Path, shot: str, approval: dict) -> Path:
@@ -273,7 +285,7 @@ def approve(root: Path, history: dict, shot: str, night_id: str | None, by: str,
     approval = {"night": night["id"], "by": by, "at": at,
                 "config_hash": night["shots"][shot]["config_hash"], "note": note}
     record_path = root / "baselines" / shot / "baseline.json"
-    earlier = json.loads(record_path.read_text())["approvals"] if record_path.is_file() else []
+    earlier = _read_record(record_path, "approvals") if record_path.is_file() else []
     write_text(record_path, json.dumps({"shot": shot, "current": approval, "approvals": [*earlier, approval]},
                                        indent=1) + "\n")
     history = record_verdict(history, night["id"], shot, {"verdict": "approved", "by": by, "at": at, "note": note})
