@@ -14,7 +14,6 @@ slow test runs 10 000 cases (its figure is in the README, "Fuzzing").
 
 from __future__ import annotations
 
-import contextlib
 import subprocess
 import sys
 import tempfile
@@ -189,9 +188,9 @@ def test_console_scripts_refuse_fuzzed_shots_in_one_line(tmp_path, script, argv,
     config = tmp_path / "shot.yaml"
     config.write_text(mutated_yaml("tiny", (mutation,), tmp_path / "out"), encoding="utf-8")
     code = f"import sys; from {module} import {function} as main; sys.exit(main(sys.argv[1:]))"
-    with contextlib.suppress(FileNotFoundError):
-        done = subprocess.run([sys.executable, "-c", code, str(config), *[a.replace("{tmp}", str(tmp_path)) for a in argv]],
-                              capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    done = subprocess.run([sys.executable, "-c", code, str(config), *argv], capture_output=True, text=True,
+                          timeout=120, cwd=tmp_path)
     outcome = Outcome(done.returncode, done.stdout, done.stderr)
     assert check_outcome(outcome, config) is None, done.stderr
     assert done.returncode == 2
@@ -204,3 +203,15 @@ def test_every_base_is_a_valid_short_shot():
     for name in BASES:
         problem, outcome = run_case(name, (), pick=1)
         assert problem is None and outcome.status == 0, (name, outcome.stderr)
+
+
+@pytest.mark.parametrize("speed", [float("nan"), float("inf"), [[0.0, 0.01], [1.0, float("nan")]], "fast", [[0.0]]])
+def test_the_speed_solver_refuses_bad_speeds_with_its_key(speed):
+    """Below the config boundary too (a caller building MotionParams-free speeds): a RigInputError, not a TypeError."""
+    from rig.errors import RigInputError
+    from rig.speed import speed_at
+
+    with pytest.raises(RigInputError) as error:
+        speed_at(speed, [0.0, 1.0])
+    assert error.value.key_path[:2] == ("motion", "speed")
+    assert "\n" not in str(error.value)
