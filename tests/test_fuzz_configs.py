@@ -7,7 +7,8 @@ process, on the path that reads and checks a shot and stops before anything
 renders: ``rig-export`` to a rest skeleton (``.json``) or, for shots of a few
 frames, a pose cache (``.npz``); ``render-walk``/``render-turntable --farm
 openjd`` (the rig, the walk, the mesh and the camera are all built, then a
-job template is written); ``render-review`` up to its first render. A sample
+job template is written, which must decode as an Open Job Description
+template); ``render-review`` up to its first render. A sample
 runs the installed entry points as subprocesses. Seeded (derandomised); the
 slow test runs 10 000 cases (its figure is in the README, "Fuzzing").
 """
@@ -85,7 +86,22 @@ def run_case(base: str, mutations: tuple[Mutation, ...], pick: int = 0) -> tuple
                 outcome = run_in_process(main, argv, CASE_SECONDS)
             except ReachedRender:
                 outcome = Outcome(0, "", "")
-        return check_outcome(outcome, config), outcome
+        problem = check_outcome(outcome, config)
+        if problem is None and outcome.status == 0 and "--farm" in argv:
+            problem = _job_template_problem(tmp / "job.yaml")
+        return problem, outcome
+
+
+def _job_template_problem(path: Path) -> str | None:
+    """Why the job template a clean ``--farm openjd`` case wrote is not a valid OpenJD template (None if it is)."""
+    from openjd.model import DecodeValidationError, decode_job_template
+
+    template = yaml.safe_load(path.read_text(encoding="utf-8"))
+    try:
+        decode_job_template(template=template, supported_extensions=template.get("extensions", []))
+    except DecodeValidationError as err:
+        return f"the job template is not a valid OpenJD template: {' '.join(str(err).split())[:300]}"
+    return None
 
 
 def _assert_clean(base, mutations, pick=0):
@@ -201,8 +217,9 @@ def test_console_scripts_refuse_fuzzed_shots_in_one_line(tmp_path, script, argv,
 def test_every_base_is_a_valid_short_shot():
     """The fuzz starts from shots that are fine: a failure must come from a mutation."""
     for name in BASES:
-        problem, outcome = run_case(name, (), pick=1)
-        assert problem is None and outcome.status == 0, (name, outcome.stderr)
+        for pick in (1, 2):  # a pose cache; a job template (which must decode)
+            problem, outcome = run_case(name, (), pick=pick)
+            assert problem is None and outcome.status == 0, (name, pick, problem, outcome.stderr)
 
 
 @pytest.mark.parametrize("speed", [float("nan"), float("inf"), [[0.0, 0.01], [1.0, float("nan")]], "fast", [[0.0]]])
