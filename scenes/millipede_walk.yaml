@@ -10,7 +10,7 @@ motion:
   path: {points: [[0.0, 0.0], [0.03, 0.13], [-0.03, 0.27], [0.0, 0.4]], closed: false, start: 0.14}
   speed: 0.024              # m/s: 0.2 body lengths per second, an unhurried millipede's walk
   gait: {wave: direct}      # duty factor, stride and legs per wave by speed, from the species table
-camera: {mode: track, offset: [0.16, 0.065, 0.1]}   # metres from the body centre
+camera: {mode: track}      # from above and to its left, at the distance that keeps the whole walk in frame
 render:
   resolution: [640, 360]
   spp: 64

@@ -107,7 +107,12 @@ def test_smooth_keeps_constants_and_lines_and_removes_wobble(rng):
     np.testing.assert_allclose(smooth(const, 4.0), const)
     t = np.arange(60.0)[:, None]
     line = np.hstack([t, 2 * t, -t])
-    np.testing.assert_allclose(smooth(line, 3.0)[12:-12], line[12:-12], atol=1e-9)
+    # up to the ends (a camera following steady motion must not lag at the first and last frames),
+    # with a window longer than the signal, and for accelerating motion
+    np.testing.assert_allclose(smooth(line, 3.0), line, atol=1e-9)
+    np.testing.assert_allclose(smooth(line[:7], 30.0), line[:7], atol=1e-9)
+    speeding_up = np.hstack([0.5 * t**2, t, -t])
+    np.testing.assert_allclose(smooth(speeding_up, 10.0), speeding_up, atol=1e-7)
     noisy = line + rng.normal(0, 1, line.shape)
     assert np.std((smooth(noisy, 3.0) - line)[12:-12]) < 0.5 * np.std((noisy - line)[12:-12])
     np.testing.assert_array_equal(smooth(noisy, 0), noisy)

@@ -62,7 +62,9 @@ transform (rolls highlights off). ``None`` means ``standard``."""
 class CameraParams(Strict):
     """Perspective camera. Distances left out are derived from the body length.
 
-    ``track`` follows the smoothed body centre at ``offset``; ``fixed`` stands
+    ``track`` follows the smoothed body centre at ``offset`` (left out: from
+    above and to the creature's left, at ``distance``, by default the distance
+    that keeps every joint of the walk in frame); ``fixed`` stands
     at ``position`` looking at ``look_at`` (both auto-framed on the whole walk
     when left out); ``turntable`` orbits the creature once in ``orbit_frames``,
     posed at ``pose_frame`` (the rest pose when left out), ``elevation`` degrees

@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.signal import savgol_filter
 
 from render.config.shot import CameraMode, CameraParams
 
@@ -94,29 +95,30 @@ def body_centres(positions: np.ndarray, spine: np.ndarray) -> np.ndarray:
 
 
 def smooth(values: np.ndarray, sigma: float) -> np.ndarray:
-    """Centred Gaussian moving average along axis 0, edges held.
+    """Local quadratic (Savitzky-Golay) smoothing along axis 0, over +-3 ``sigma`` frames.
+
+    A quadratic fit rather than a moving average: a camera tracking a creature
+    that speeds up, slows down or reaches the first and last frames does not
+    lag behind it (an average trails accelerating motion by about
+    ``a sigma^2 / 2``, and held edges trail steady motion), while the wobble of
+    undulation and steps, many times faster, is removed.
 
     Parameters
     ----------
     values : array, shape (F, D)
-    sigma : float; standard deviation in frames, 0 returns a copy
+    sigma : float; smoothing scale in frames, 0 returns a copy
 
     Returns
     -------
     array, shape (F, D)
-        A constant or linear signal is returned unchanged away from the edges;
-        a constant one everywhere.
+        Constant, linear and quadratic signals are returned unchanged, up to the ends.
     """
     values = np.asarray(values, dtype=float)
-    if sigma <= 0 or len(values) < 2:
+    half = int(math.ceil(3 * sigma))
+    window = min(2 * half + 1, len(values) - (1 - len(values) % 2))  # odd, at most F
+    if sigma <= 0 or window < 5:
         return values.copy()
-    radius = int(math.ceil(3 * sigma))
-    taps = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
-    taps /= taps.sum()
-    padded = np.concatenate([np.repeat(values[:1], radius, 0), values, np.repeat(values[-1:], radius, 0)])
-    return np.stack(
-        [np.convolve(padded[:, d], taps, mode="valid") for d in range(values.shape[1])], axis=1
-    )
+    return savgol_filter(values, window, polyorder=2, axis=0, mode="interp")
 
 
 def bounding_sphere(points: np.ndarray, iterations: int = 64) -> tuple[np.ndarray, float]:
@@ -175,6 +177,18 @@ def track_camera(centres: np.ndarray, offset: np.ndarray, sigma: float) -> Camer
     """
     targets = smooth(centres, sigma)
     return CameraPath(targets + np.asarray(offset, dtype=float), targets)
+
+
+def _track_reach(positions: np.ndarray, targets: np.ndarray) -> float:
+    """Radius around the camera's target that holds every joint on every frame.
+
+    ``positions`` (F, J, 3), ``targets`` (F, 3). Measured to the farthest corner
+    of each frame's bounding box, so a per-frame summary of the joints that
+    keeps their corners gives the same bound.
+    """
+    lo, hi = positions.min(axis=1), positions.max(axis=1)
+    corner = np.maximum(np.abs(lo - targets), np.abs(hi - targets))
+    return float(np.linalg.norm(corner, axis=1).max())
 
 
 def fixed_camera(n_frames: int, position: np.ndarray, look_at: np.ndarray) -> CameraPath:
@@ -250,7 +264,8 @@ def camera_path(
             offset = np.asarray(camera.offset, dtype=float)
         else:
             direction = TRACK_DIRECTION / np.linalg.norm(TRACK_DIRECTION)
-            offset = direction * framing_distance(0.3 * body_length, camera.fov, aspect)
+            reach = _track_reach(positions, smooth(centres, camera.smoothing * fps))
+            offset = direction * (camera.distance or framing_distance(reach, camera.fov, aspect))
         return track_camera(centres, offset, camera.smoothing * fps)
     if camera.mode is CameraMode.FIXED:
         lo, hi = positions.reshape(-1, 3).min(0), positions.reshape(-1, 3).max(0)
