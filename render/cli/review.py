@@ -42,6 +42,7 @@ first N frames, ``--scale S`` multiplies the preset's resolution.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -51,6 +52,7 @@ from pathlib import Path
 from render.backend.variant import BackendError, resolve_variant
 from render.cli.common import EXIT_LOCKED, UsageError, add_common_args, cli_main, one_line_warnings
 from render.config.loader import ShotFile, load_shot, rig_errors_in
+from render.config.reference import reference_relative_to
 from render.frames.header import user_name
 from render.frames.sequence import Plan, plan_shot
 from render.review import nightly, store
@@ -113,6 +115,13 @@ def _shot_ids(configs: list[str]) -> list[str]:
     return ids
 
 
+def _load(config: str) -> ShotFile:
+    """The shot, its ``reference`` files taken relative to the YAML file."""
+    shot_file = load_shot(config)
+    reference = reference_relative_to(shot_file.shot.reference, shot_file.path.resolve().parent)
+    return dataclasses.replace(shot_file, shot=shot_file.shot.model_copy(update={"reference": reference}))
+
+
 def _plan(shot_file: ShotFile, out_dir: Path, args) -> Plan:
     shot = review_version(shot_file.shot, out_dir, QUALITY[args.quality],
                           _positive_int(args.frames, "--frames", "frames") if args.frames else None,
@@ -140,7 +149,7 @@ def _plain_review(args) -> int:
     if baseline is not None and baseline.resolve() == out.resolve():
         raise UsageError("--baseline: must differ from --out (the review would overwrite its own baseline)")
     ids = _shot_ids(args.configs)
-    files = [load_shot(c) for c in args.configs]  # every config is checked before anything renders
+    files = [_load(c) for c in args.configs]  # every config is checked before anything renders
     plans = [_plan(f, out / i / "frames", args) for f, i in zip(files, ids)]
     entries, numbers = [], {}
     for shot_id, config, plan in zip(ids, args.configs, plans):
@@ -191,7 +200,7 @@ def _nightly(args) -> int:
     night = store.check_name("--night", args.night) if args.night else None
     store.check_root(root)
     ids = [store.check_name(f"{c}: shot name", i) for c, i in zip(args.configs, _shot_ids(args.configs))]
-    files = [load_shot(c) for c in args.configs]  # every config is checked before anything renders
+    files = [_load(c) for c in args.configs]  # every config is checked before anything renders
     review = {"quality": args.quality, "frames": args.frames, "scale": args.scale}
     shots = [
         nightly.NightlyShot(i, c, _plan(f, root / "unused", args), config_data(c, f.shot, review))

@@ -16,14 +16,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from render.compare.bodyparts import LegTracks, check_legs_exist, map_parts
-from render.compare.footage import FootageError, read_masks
+from render.compare.footage import FootageError, read_masks, read_video
 from render.compare.footage_gait import FootageGait, measure_footage, stance_drift
 from render.compare.scale import Scale, View, ground_from_image, head_tail_length_px, image_scale
-from render.compare.settings import CompareSettings
+from render.compare.settings import CompareSettings, load_settings
 from render.compare.silhouettes import auto_masks, body_length_px
 from render.compare.tracks import TrackError, read_tracks
 
-__all__ = ["MAX_STANCE_DRIFT", "Reference", "ScaleOptions", "measure_reference"]
+__all__ = ["MAX_STANCE_DRIFT", "Reference", "ScaleOptions", "measure_footage_gait", "measure_reference"]
 
 MAX_STANCE_DRIFT = 0.3
 """Planted tips drifting faster than this share of the tips' mean speed: the camera moves."""
@@ -105,6 +105,28 @@ def measure_reference(video: np.ndarray, fps: float, mask: str | None, tracks_pa
         body_m = scale_options.body_length_m or (body_px / scale.px_per_metre if scale and body_px > 0 else math.nan)
         gait = _footage_gait(legs, tracks_path, fps, scale, scale_options.view, body_m, settings)
     return Reference(masks, legs, scale, gait, body_px if body_px > 0 else math.nan)
+
+
+def measure_footage_gait(footage: str, tracks: str, scale_options: ScaleOptions, settings: str | None,
+                         leg_side: np.ndarray) -> Reference:
+    """The gait of footage from its leg tracks alone (no silhouettes): what ``render-review`` shows.
+
+    Parameters
+    ----------
+    footage : path of the video (its frame rate times the tracks)
+    tracks : path of the leg tracks
+    scale_options : ScaleOptions
+    settings : path of a compare settings YAML, or None
+    leg_side : array of int, shape (L,); the render's creature's legs (the tracks' legs must exist on it)
+
+    Raises
+    ------
+    FootageError, TrackError, ScaleError, SettingsError
+        As ``render-compare`` does, one line each.
+    """
+    video, fps = read_video(footage)
+    return measure_reference(video, fps, None, tracks, scale_options, load_settings(settings),
+                             [("the render's creature", np.asarray(leg_side))])
 
 
 def _footage_gait(legs: LegTracks, path: str, fps: float, scale: Scale | None, view: View, body_m: float,

@@ -1,4 +1,4 @@
-"""The whole shot: ``creature``, ``motion``, ``camera``, ``render``, ``output``.
+"""The whole shot: ``creature``, ``motion``, ``camera``, ``render``, ``output`` (and ``reference``).
 
 ``creature`` and ``motion`` are defined in ``rig.params`` (the rig is built
 from them without any knowledge of files); the sections only the renderer
@@ -13,6 +13,7 @@ from typing import Annotated, Literal, Optional
 
 from pydantic import Field, model_validator
 
+from render.config.reference import ReferenceParams
 from rig.params import CreatureParams, MotionParams, Strict
 
 __all__ = [
@@ -181,3 +182,4 @@ class Shot(Strict):
     camera: CameraParams = CameraParams()
     render: RenderParams = RenderParams()
     output: OutputParams = OutputParams()
+    reference: Optional[ReferenceParams] = None  # footage to review against (render.config.reference)

@@ -134,6 +134,7 @@ def _panels(shot: NightlyShot, tiles: dict, has_b: bool, results: dict, entry: d
         figure_panel("contact", "contact sheet", entry["contact_sheet"], "contact sheet"),
         figure_panel("gait", "footfall", entry["gait_diagram"], GAIT_CAPTION),
         table_panel("gait-table", "gait", entry["gait"]),
+        *entry["panels"],
     ]
 
 

@@ -4,7 +4,9 @@
 :mod:`render.cli.review` runs it over every shot and writes the page,
 :mod:`render.review.page`). Each shot (named by its config file's stem) goes to
 ``<out>/<shot>/``: its EXR frames and pose cache in ``frames/``, ``film.mp4``,
-``contact.png``, ``gait.png`` (footfall diagram; walks only), and ``new.png`` /
+``contact.png``, ``gait.png`` (footfall diagram; walks only), ``gait_bands.svg``
+(stride and frequency per speed band), ``footfall.png`` (render and reference
+footage side by side, where the shot names footage), and ``new.png`` /
 ``baseline.png`` / ``diff/`` images of its most changed frame. Against a
 baseline (an earlier review's folder) every frame is compared with the
 baseline's: the beauty with idiff-like thresholds, alpha, depth, normals and
@@ -14,6 +16,7 @@ part ids strictly.
 from __future__ import annotations
 
 import math
+import sys
 import time
 import warnings
 from dataclasses import dataclass
@@ -27,9 +30,12 @@ from render.frames.color import display8
 from render.frames.film import read_rgb, write_png
 from render.frames.render_shot import write_preview
 from render.frames.sequence import Plan, SequenceReport, render_sequence
+from render.review.footage import footage_panel
+from render.review.gait_bands import band_panel, shot_band_rows
 from render.review.gait_diagram import write_gait_diagram
 from render.review.gait_metrics import gait_measures
 from render.review.page import ShotEntry, ShotStatus
+from render.review.panels import Panel
 from rig.posecache import read_pose_cache
 from rig.walk import walk_gait
 
@@ -44,6 +50,7 @@ __all__ = [
     "review_version",
     "timing_table",
     "verdict",
+    "walk_panels",
 ]
 
 
@@ -123,11 +130,12 @@ def _changed_frame(result: SequenceComparison) -> int | None:
     return max(compared, key=lambda r: r.comparison.max_error).frame if compared else None
 
 
-def _gait(plan: Plan, shot_dir: Path, frames_dir: Path) -> tuple[str | None, list[list[str]]]:
+def _pose_cache(frames_dir: Path) -> dict | None:
     caches = sorted(frames_dir.glob("*.pose.npz"))
-    if not caches:
-        return None, []
-    cache = read_pose_cache(caches[0])
+    return read_pose_cache(caches[0]) if caches else None
+
+
+def _gait(plan: Plan, shot_dir: Path, cache: dict) -> tuple[str, list[list[str]]]:
     write_gait_diagram(cache, shot_dir / "gait.png")
     m = gait_measures(cache["contact"], cache["leg_side"], cache["leg_segment"], float(cache["fps"]))
     shot = plan.shot
@@ -146,6 +154,25 @@ def _gait(plan: Plan, shot_dir: Path, frames_dir: Path) -> tuple[str | None, lis
     return "gait.png", rows
 
 
+def walk_panels(plan: Plan, cache: dict, shot_dir: Path, prefix: str) -> list[Panel]:
+    """The gait per speed band and, where the shot names reference footage, the render beside it.
+
+    A footage that cannot be used gives a warning panel and one ``warning:`` line on stderr.
+    """
+    panels = []
+    bands = band_panel(shot_band_rows(cache, plan.rig, plan.shot.creature), shot_dir / "gait_bands.svg",
+                       prefix + "gait_bands.svg")
+    if bands is not None:
+        panels.append(bands)
+    reference = plan.shot.reference
+    if reference is not None:
+        panel, warning = footage_panel(reference, cache, shot_dir, prefix)
+        if warning is not None:
+            print(f"warning: {prefix.rstrip('/')}: {warning}", file=sys.stderr)
+        panels.append(panel)
+    return panels
+
+
 def timing_table(report: SequenceReport, seconds: dict[str, float]) -> list[list[str]]:
     """Seconds per step of the review and per frame, and the variant, as table rows."""
     rows = [["time", "seconds"]] + [[stage, f"{s:.1f}"] for stage, s in seconds.items()]
@@ -162,13 +189,18 @@ def film_and_gait(plan: Plan, report: SequenceReport, shot_dir: Path, prefix: st
     -------
     dict
         :class:`ShotEntry` fields ``film``, ``contact_sheet``, ``gait_diagram``
-        (paths under ``prefix``; the diagram None for a turntable) and ``gait``
-        (the measured and configured gait as table rows).
+        (paths under ``prefix``; the diagram None for a turntable), ``gait``
+        (the measured and configured gait as table rows) and ``panels``
+        (:func:`walk_panels`: gait per speed band, the render beside its footage).
     """
     write_preview(plan.shot, report.paths, shot_dir / "film.mp4", shot_dir / "contact.png")
-    gait_png, gait_rows = _gait(plan, shot_dir, Path(plan.shot.output.dir))
-    return dict(film=prefix + "film.mp4", contact_sheet=prefix + "contact.png",
-                gait_diagram=gait_png and prefix + gait_png, gait=gait_rows)
+    cache = _pose_cache(Path(plan.shot.output.dir))
+    if cache is None:
+        return dict(film=prefix + "film.mp4", contact_sheet=prefix + "contact.png", gait_diagram=None, gait=[],
+                    panels=())
+    gait_png, gait_rows = _gait(plan, shot_dir, cache)
+    return dict(film=prefix + "film.mp4", contact_sheet=prefix + "contact.png", gait_diagram=prefix + gait_png,
+                gait=gait_rows, panels=tuple(walk_panels(plan, cache, shot_dir, prefix)))
 
 
 def verdict(results: dict[str, SequenceComparison]) -> tuple[ShotStatus, str]:
