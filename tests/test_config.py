@@ -45,7 +45,7 @@ output:
   name: millipede
 """
 
-SECTIONS = "a shot is a mapping with keys creature, motion, camera, render, output"
+SECTIONS = "a shot is a mapping with keys creature, motion, camera, render, output, reference"
 
 
 def allowed(model) -> str:
