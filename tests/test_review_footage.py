@@ -1,7 +1,7 @@
 """render-review with reference footage: the render's and the footage's gait side by side, on both pages.
 
 The shot is the tiny millipede filmed from above by a fixed camera
-(:func:`footage_shots.top_shot`; 32 frames at 24 fps, rendered at 32x12). Its
+(:func:`footage_shots.top_shot`; 24 frames at 24 fps, rendered at 32x12). Its
 reference footage is made the way the compare tests make it: another walk of
 the same creature, with another gait (duty factor 0.7, retrograde, half the speed, 60 fps),
 animated and its feet, head and tail projected through the same camera into
@@ -37,7 +37,7 @@ from rig.gait_analysis import measure_pose_cache  # noqa: E402
 from rig.gait_report import band_rows, leg_clearances  # noqa: E402
 from rig.posecache import pose_cache_arrays, read_pose_cache  # noqa: E402
 
-SPEED, FRAMES = 0.03, 32
+SPEED, FRAMES = 0.03, 24
 FOOTAGE_SPEED, FOOTAGE_FPS, FOOTAGE_FRAMES = 0.015, 60.0, 120
 FOOTAGE_GAIT = {"duty_factor": 0.7, "legs_per_wave": 6, "wave": "retrograde"}
 _FAST = ["--quality", "preview"]
@@ -125,7 +125,7 @@ def test_both_pages_show_the_render_beside_its_footage(reviewed):
         summary = measure_pose_cache(cache)[1]
         assert render == (f"{summary.duty_factor:.3f}", summary.wave) and summary.wave == "direct"
         assert abs(summary.duty_factor - FOOTAGE_GAIT["duty_factor"]) > 0.1
-        assert rows["frames (fps)"] == [f"{FRAMES} (24)", f"{FOOTAGE_FRAMES} (60)"]
+        assert rows["frames (at fps)"] == [f"{FRAMES} (24)", f"{FOOTAGE_FRAMES} (60)"]
 
 
 def test_both_pages_show_the_gait_per_speed_band_of_the_render(reviewed):
@@ -202,9 +202,12 @@ def test_the_panel_shows_both_diagrams_in_chromium(reviewed):
             image.scroll_into_view_if_needed()
             tab.wait_for_function("img => img.complete && img.naturalWidth > 0", arg=image.element_handle())
             shown = iio.imread(image.screenshot(), extension=".png")[..., :3].astype(int)
-            half = shown.shape[1] // 2
-            for part, colour in ((shown[:, :half], LABELS[0]), (shown[:, half:], LABELS[1])):
-                near = lambda c: (np.abs(part - c).max(axis=-1) < 24).sum()  # noqa: E731
-                assert near(colour) > 0 and near(STANCE) > 0  # its caption bar and stance rows
+            columns = lambda c: np.flatnonzero((np.abs(shown - c).max(axis=-1) < 24).any(axis=0))  # noqa: E731
+            render, footage, stance = columns(LABELS[0]), columns(LABELS[1]), columns(STANCE)
+            # the render's diagram (brown bar) left of the footage's (blue bar), stance rows under both
+            assert len(render) and len(footage) and render.max() < footage.min()
+            assert ((stance >= render.min()) & (stance <= render.max())).sum() > 0.5 * len(render)
+            assert ((stance >= footage.min()) & (stance <= footage.max())).sum() > 0.5 * len(footage)
+            assert footage.max() - footage.min() > 1.5 * (render.max() - render.min())  # 2 s of footage, 1 s of render
         browser.close()
     assert errors == []

@@ -67,7 +67,7 @@ def footage_panel(reference: ReferenceParams, cache: dict, shot_dir: Path, prefi
     render_gait = measure_pose_cache(cache)[1]
     rows = [["measure", "render", "reference"]]
     rows += [[name, format_value(a), format_value(b)] for name, a, b in gait_rows(render_gait, gait.summary)]
-    rows.append(["frames (fps)", f"{len(cache['contact'])} ({float(cache['fps']):g})",
+    rows.append(["frames (at fps)", f"{len(cache['contact'])} ({float(cache['fps']):g})",
                  f"{len(gait.contact)} ({gait.fps:g})"])
     src = escape(prefix + "footfall.png")
     body = (f'<div class="row"><figure class="footfall-pair"><img src="{src}" alt="footfall: render and footage" '
