@@ -211,3 +211,14 @@ def test_the_panel_shows_both_diagrams_in_chromium(reviewed):
             assert footage.max() - footage.min() > 1.5 * (render.max() - render.min())  # 2 s of footage, 1 s of render
         browser.close()
     assert errors == []
+
+
+def test_adding_footage_is_not_a_config_change_for_the_nightly(tmp_path):
+    from render.review.shotconfig import config_data, config_hash
+
+    review = {"quality": "preview", "frames": None, "scale": None}
+    plain, with_footage = _config(tmp_path, "a", None, frames=2), _config(tmp_path, "b", REFERENCE, frames=2)
+    hashes = [config_hash(config_data(c, load_shot_text(open(c).read()).shot, review)) for c in (plain, with_footage)]
+    assert hashes[0] == hashes[1]  # the footage changes no pixel
+    moved = _config(tmp_path, "c", None, frames=3)
+    assert config_hash(config_data(moved, load_shot_text(open(moved).read()).shot, review)) != hashes[0]

@@ -2,8 +2,9 @@
 
 A shot's config here is what its YAML file says (not the validated model with
 its defaults filled in) without the ``output`` section, which the nightly
-review replaces, plus the review's own settings (quality preset, frames,
-scale), plus the contents of any file the shot reads (a terrain heightfield
+review replaces, and the ``reference`` section (footage shown beside the
+render, :mod:`render.review.footage`: it changes no pixel), plus the
+review's own settings (quality preset, frames, scale), plus the contents of any file the shot reads (a terrain heightfield
 image). So a changed default in the code, or a changed renderer, is not a
 config change: the picture it changes is judged as an image (pass, warn,
 fail). What the file says, the review settings or a read file changing is
@@ -46,11 +47,11 @@ def config_data(path: str | Path, shot: Shot, review: dict) -> dict:
     Returns
     -------
     dict
-        JSON-able: the file's sections but ``output``, ``review`` and, when
+        JSON-able: the file's sections but ``output`` and ``reference``, ``review`` and, when
         the shot reads files, ``files`` (name to content digest).
     """
     data = yaml.safe_load(Path(path).read_text()) or {}
-    data = {k: v for k, v in data.items() if k != "output"}
+    data = {k: v for k, v in data.items() if k not in ("output", "reference")}
     data = json.loads(json.dumps(data, default=str))  # dates and the like as text, as JSON would hold them
     data["review"] = dict(review)
     terrain = shot.motion.terrain
