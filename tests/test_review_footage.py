@@ -222,3 +222,29 @@ def test_adding_footage_is_not_a_config_change_for_the_nightly(tmp_path):
     assert hashes[0] == hashes[1]  # the footage changes no pixel
     moved = _config(tmp_path, "c", None, frames=3)
     assert config_hash(config_data(moved, load_shot_text(open(moved).read()).shot, review)) != hashes[0]
+
+
+def test_the_frame_rate_comes_from_the_header_as_read_video_gives_it(tmp_path):
+    from render.compare.footage import FootageError, read_video
+    from render.compare.reference import footage_frame_rate
+
+    _write_grey_video(tmp_path / "grey.mp4", 12, 48.0)
+    assert footage_frame_rate(tmp_path / "grey.mp4") == read_video(tmp_path / "grey.mp4")[1] == 48.0
+    (tmp_path / "text.mp4").write_text("not a video\n")
+    with pytest.raises(FootageError, match=r"text\.mp4: cannot read as a video"):
+        footage_frame_rate(tmp_path / "text.mp4")
+
+
+def test_unusable_tracks_give_a_one_line_warning_panel(reviewed, tmp_path):
+    from render.config.reference import ReferenceParams
+    from render.review.footage import footage_panel
+
+    base, _, _ = reviewed
+    cache = read_pose_cache(next((base / "plain" / "walk" / "frames").glob("*.pose.npz")))
+    clips = base / "cfg" / "clips"
+    (tmp_path / "legs.csv").write_text("frame,leg,x,y\n" + "".join(f"{f},L40,1,{f}\n" for f in range(1, 60)))
+    for tracks, reason in ((clips / "walk.mp4", "reference.tracks: "), (tmp_path / "legs.csv", "leg L40 does not exist")):
+        reference = ReferenceParams(footage=str(clips / "walk.mp4"), tracks=str(tracks), body_length_m=0.06)
+        panel, warning = footage_panel(reference, cache, tmp_path, "walk/")
+        assert warning.startswith("reference footage not used: ") and reason in warning and "\n" not in warning
+        assert 'class="footage-warning"' in panel.body and not (tmp_path / "footfall.png").exists()

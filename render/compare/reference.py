@@ -11,19 +11,23 @@ planted tips drift, :func:`render.compare.footage_gait.stance_drift`).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
+from pathlib import Path
 
+import imageio_ffmpeg
 import numpy as np
 
 from render.compare.bodyparts import LegTracks, check_legs_exist, map_parts
-from render.compare.footage import FootageError, read_masks, read_video
+from render.compare.footage import FootageError, read_masks
 from render.compare.footage_gait import FootageGait, measure_footage, stance_drift
 from render.compare.scale import Scale, View, ground_from_image, head_tail_length_px, image_scale
 from render.compare.settings import CompareSettings, load_settings
 from render.compare.silhouettes import auto_masks, body_length_px
 from render.compare.tracks import TrackError, read_tracks
 
-__all__ = ["MAX_STANCE_DRIFT", "Reference", "ScaleOptions", "measure_footage_gait", "measure_reference"]
+__all__ = ["MAX_STANCE_DRIFT", "Reference", "ScaleOptions", "footage_frame_rate", "measure_footage_gait",
+           "measure_reference"]
 
 MAX_STANCE_DRIFT = 0.3
 """Planted tips drifting faster than this share of the tips' mean speed: the camera moves."""
@@ -69,14 +73,14 @@ def _masks(mask: str | None, video: np.ndarray, settings: CompareSettings) -> np
     return masks
 
 
-def measure_reference(video: np.ndarray, fps: float, mask: str | None, tracks_path: str | None,
+def measure_reference(video: np.ndarray | None, fps: float, mask: str | None, tracks_path: str | None,
                       scale_options: ScaleOptions, settings: CompareSettings,
                       creatures: list[tuple[str, np.ndarray]]) -> Reference:
     """Silhouettes and gait of the footage.
 
     Parameters
     ----------
-    video : array of uint8, shape (N, H, W, 3)
+    video : array of uint8, shape (N, H, W, 3); may be None without ``mask``
     fps : float; the footage's frame rate
     mask : ``"auto"``, a folder of PNG masks, or None
     tracks_path : str or None
@@ -109,7 +113,7 @@ def measure_reference(video: np.ndarray, fps: float, mask: str | None, tracks_pa
 
 def measure_footage_gait(footage: str, tracks: str, scale_options: ScaleOptions, settings: str | None,
                          leg_side: np.ndarray) -> Reference:
-    """The gait of footage from its leg tracks alone (no silhouettes): what ``render-review`` shows.
+    """The gait of footage from its leg tracks alone (no silhouettes, no frame decoded): what ``render-review`` shows.
 
     Parameters
     ----------
@@ -124,9 +128,30 @@ def measure_footage_gait(footage: str, tracks: str, scale_options: ScaleOptions,
     FootageError, TrackError, ScaleError, SettingsError
         As ``render-compare`` does, one line each.
     """
-    video, fps = read_video(footage)
-    return measure_reference(video, fps, None, tracks, scale_options, load_settings(settings),
+    return measure_reference(None, footage_frame_rate(footage), None, tracks, scale_options, load_settings(settings),
                              [("the render's creature", np.asarray(leg_side))])
+
+
+def footage_frame_rate(path: str | os.PathLike) -> float:
+    """A video's frame rate from its header, no frame decoded (a long clip need not fit in memory).
+
+    Raises
+    ------
+    FootageError
+        If the file is missing, not a video, or has no frame rate.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FootageError(f"{path}: no such file")
+    try:
+        reader = imageio_ffmpeg.read_frames(str(path))
+        meta = next(reader)
+        reader.close()
+    except (OSError, RuntimeError, StopIteration) as err:
+        raise FootageError(f"{path}: cannot read as a video ({' '.join(str(err).split())[:120]})") from None
+    if not meta.get("fps"):
+        raise FootageError(f"{path}: no frame rate")
+    return float(meta["fps"])
 
 
 def _footage_gait(legs: LegTracks, path: str, fps: float, scale: Scale | None, view: View, body_m: float,

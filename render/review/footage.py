@@ -16,6 +16,7 @@ warning, and the caller logs the same line.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from render.compare.reference import ScaleOptions, measure_footage_gait
@@ -39,6 +40,12 @@ def _scale_options(reference: ReferenceParams) -> ScaleOptions:
                         view=View(reference.view))
 
 
+def _in_config_words(message: str) -> str:
+    """``render-compare``'s option names in a message as the shot's keys (``--tracks`` -> ``reference.tracks``)."""
+    keys = "|".join(k.replace("_", "-") for k in ReferenceParams.model_fields)
+    return re.sub(rf"--({keys})\b", lambda m: "reference." + m.group(1).replace("-", "_"), message)
+
+
 def _warning_panel(message: str) -> Panel:
     return Panel("footage", "beside the footage",
                  f'<p class="footage-warning" style="color:#ef6c00"><b>warning:</b> {escape(message)}</p>')
@@ -58,7 +65,7 @@ def footage_panel(reference: ReferenceParams, cache: dict, shot_dir: Path, prefi
         footage = measure_footage_gait(reference.footage, reference.tracks, _scale_options(reference),
                                        reference.settings, cache["leg_side"])
     except (InputError, OSError, ValueError) as err:
-        message = f"reference footage not used: {' '.join(str(err).split())}"
+        message = f"reference footage not used: {_in_config_words(' '.join(str(err).split()))}"
         return _warning_panel(message), message
     gait = footage.gait
     write_side_by_side(shot_dir / "footfall.png",
