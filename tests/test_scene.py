@@ -19,8 +19,10 @@ from render.frames.camera import (
     framing_distance,
     smooth,
     track_camera,
+    track_distance,
     turntable_camera,
 )
+from render.frames.projection import CameraView, camera_from_world, ndc_from_camera
 
 
 def _part(n_vertices: int, joint: int):
@@ -123,6 +125,23 @@ def test_track_camera_keeps_its_offset_to_the_smoothed_target():
     path = track_camera(centres, [0.2, 0.1, 0.05], sigma=2.0)
     np.testing.assert_allclose(path.origins - path.targets, np.tile([0.2, 0.1, 0.05], (30, 1)))
     np.testing.assert_allclose(path.targets[8:-8], centres[8:-8], atol=1e-12)
+
+
+def test_track_distance_puts_the_farthest_point_on_the_margin_of_the_frame(rng):
+    """Cross-check of the closed form with the renderer's projection (render.frames.projection)."""
+    frames, points = 12, 40
+    targets = np.cumsum(rng.normal(0, 0.01, (frames, 3)), axis=0)
+    positions = targets[:, None] + rng.normal(0, 0.03, (frames, points, 3))
+    direction = np.array([0.72, 0.45, 0.52]) / np.linalg.norm([0.72, 0.45, 0.52])
+    fov, resolution, margin = 35.0, (640, 360), 1.15
+    d = track_distance(positions, targets, direction, fov, 640 / 360, margin)
+    reach = 0.0
+    for f in range(frames):
+        view = CameraView(targets[f] + d * direction, targets[f], fov, resolution)
+        ndc = ndc_from_camera(camera_from_world(positions[f], view), fov, view.aspect)
+        assert np.all(ndc[:, 2] > 0)
+        reach = max(reach, np.abs(ndc[:, :2]).max())
+    assert reach == pytest.approx(1 / margin, abs=1e-9)  # in frame, and no farther than it must be
 
 
 def test_fixed_camera_never_moves():

@@ -24,6 +24,7 @@ __all__ = [
     "framing_distance",
     "smooth",
     "track_camera",
+    "track_distance",
     "turntable_camera",
 ]
 
@@ -179,16 +180,41 @@ def track_camera(centres: np.ndarray, offset: np.ndarray, sigma: float) -> Camer
     return CameraPath(targets + np.asarray(offset, dtype=float), targets)
 
 
-def _track_reach(positions: np.ndarray, targets: np.ndarray) -> float:
-    """Radius around the camera's target that holds every joint on every frame.
+def track_distance(
+    positions: np.ndarray, targets: np.ndarray, direction: np.ndarray, fov_x: float, aspect: float,
+    margin: float = _MARGIN,
+) -> float:
+    """The nearest distance along ``direction`` from which every point stays in frame.
 
-    ``positions`` (F, J, 3), ``targets`` (F, 3). Measured to the farthest corner
-    of each frame's bounding box, so a per-frame summary of the joints that
-    keeps their corners gives the same bound.
+    The camera looks from ``target + d * direction`` at ``target`` (up +Y), so
+    its axes are the same on every frame and a point's image coordinates are
+    linear in ``d``: the bound is closed-form, exact for the points given.
+
+    Parameters
+    ----------
+    positions : array, shape (F, N, 3); points to keep in frame (joints, or a
+        per-frame summary of them such as the spine and the bounding-box corners)
+    targets : array, shape (F, 3); the camera's target per frame
+    direction : array, shape (3,); unit vector from target to eye, not vertical
+    fov_x : float; horizontal field of view, degrees
+    aspect : float; width / height
+    margin : float; the farthest point reaches ``1 / margin`` of the half-frame
+
+    Returns
+    -------
+    float
+        Metres from the target.
     """
-    lo, hi = positions.min(axis=1), positions.max(axis=1)
-    corner = np.maximum(np.abs(lo - targets), np.abs(hi - targets))
-    return float(np.linalg.norm(corner, axis=1).max())
+    forward = -np.asarray(direction, dtype=float)
+    right = np.cross(forward, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    tan_x = math.tan(math.radians(fov_x) / 2) / margin
+    tan_y = tan_x / aspect
+    rel = np.asarray(positions, dtype=float) - np.asarray(targets, dtype=float)[:, None]
+    # in frame when |rel.right| <= (d + rel.forward) tan_x, and the same with up, tan_y
+    need = np.maximum(np.abs(rel @ right) / tan_x, np.abs(rel @ up) / tan_y) - rel @ forward
+    return float(need.max())
 
 
 def fixed_camera(n_frames: int, position: np.ndarray, look_at: np.ndarray) -> CameraPath:
@@ -264,8 +290,8 @@ def camera_path(
             offset = np.asarray(camera.offset, dtype=float)
         else:
             direction = TRACK_DIRECTION / np.linalg.norm(TRACK_DIRECTION)
-            reach = _track_reach(positions, smooth(centres, camera.smoothing * fps))
-            offset = direction * (camera.distance or framing_distance(reach, camera.fov, aspect))
+            targets = smooth(centres, camera.smoothing * fps)
+            offset = direction * (camera.distance or track_distance(positions, targets, direction, camera.fov, aspect))
         return track_camera(centres, offset, camera.smoothing * fps)
     if camera.mode is CameraMode.FIXED:
         lo, hi = positions.reshape(-1, 3).min(0), positions.reshape(-1, 3).max(0)
