@@ -104,3 +104,20 @@ def test_distal_joint_angles_change_by_5_degrees_over_a_walking_step(posed, name
             mine = (table.leg == leg) & walking
             if mine.any():
                 assert np.median(ranges[mine]) >= 5.0, (rig.names[rig.legs[leg, j]], np.median(ranges[mine]))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_camera_keeps_every_joint_in_frame(posed, name):
+    """What a viewer sees first: the whole creature, head to tail and antennae, on every frame."""
+    from render.frames.camera import camera_path
+    from render.frames.projection import project, views_of_path
+
+    shot, rig, pose = posed(name)
+    width, height = shot.render.resolution
+    camera = camera_path(shot.camera, pose.positions, rig.spine, pose.frames, pose.fps, rig.body_length,
+                         width / height)
+    views = views_of_path(camera.origins, camera.targets, shot.camera.fov, (width, height))
+    pixels = np.stack([project(pose.positions[f], view) for f, view in enumerate(views)])  # (F, J, 2)
+    assert np.isfinite(pixels).all()  # nothing behind the camera
+    assert pixels.min() >= 0.0
+    assert pixels[..., 0].max() <= width and pixels[..., 1].max() <= height
