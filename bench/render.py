@@ -22,6 +22,14 @@ seconds and RMSE against that renderer's own undenoised high-spp reference at
 16-144 spp, the time each needs to reach a given RMSE (``--target-rmse``,
 default Mitsuba's raw RMSE at ``--spp``; log-log interpolation) and the
 ratios; a Mitsuba | Cycles PNG goes to ``--vs-out``.
+
+``--denoise-check`` (optional) measures only the denoiser's goal instead: on
+the bench shot and the shipped scenes ``centipede_circle`` and
+``millipede_walk`` (one frame each, no motion blur, at ``--resolution``; the
+goal was stated at 320x180), the RMSE against a ``--ref-spp`` reference of the
+raw beauty at 64 and 16 spp and of the 16 spp beauty denoised with the guide
+pass (as frames are) and with the AOV pass's regular strata (as before), the
+median over ``--seeds`` seeds, and the ratio denoised 16 / raw 64 (goal: < 1).
 """
 
 from __future__ import annotations
@@ -114,11 +122,16 @@ def main(argv=None) -> int:
     p.add_argument("--vs-frame", type=int, default=12, help="frame of the shot to compare (default 12)")
     p.add_argument("--ref-spp", type=int, default=1024, help="spp of each renderer's reference (default 1024)")
     p.add_argument("--vs-out", default="out/bench", help="folder for vs_cycles.png (default out/bench)")
+    p.add_argument("--denoise-check", action="store_true",
+                   help="measure the denoiser's goal (16 spp + OIDN against 64 spp raw) instead")
+    p.add_argument("--seeds", type=int, default=3, help="seeds per figure of --denoise-check (default 3)")
     p.add_argument("--target-rmse", type=float, default=None,
                    help="RMSE for the time-to-error figures (default: Mitsuba's raw RMSE at --spp)")
     args = p.parse_args(argv)
     if args.vs_cycles:
         return vs_cycles(args)
+    if args.denoise_check:
+        return denoise_check(args)
     start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="myriapod-bench-") as out:
         shot = bench_shot(out, args.frames, args.spp, *args.resolution, args.variant)
@@ -299,6 +312,58 @@ def vs_cycles(args) -> int:
     cycles.close()
     print(f"wrote {png} (left Mitsuba, right Cycles; rows: {args.ref_spp} spp references, {args.spp} spp raw, "
           f"{VS_SPPS[low]} spp denoised); total {time.perf_counter() - start:.0f} s")
+    return 0
+
+
+# --------------------------------------------------------------------------- --denoise-check
+
+CHECK_SCENES = (("bench", 12), ("centipede_circle", 10), ("millipede_walk", 10))
+"""Shot and frame of each ``--denoise-check`` row: the bench shot and two shipped scenes."""
+CHECK_CONFIGS = ("raw 64", "raw 16", "OIDN 16 (guide pass)", "OIDN 16 (AOV pass)")
+
+
+def check_shot(name: str, out_dir: str, frames: int, width: int, height: int, variant: str) -> Shot:
+    """The bench shot or a shipped scene (``scenes/<name>.yaml``) at ``width`` x ``height``, without motion blur."""
+    if name == "bench":
+        return bench_shot(out_dir, frames, 64, width, height, variant, shutter=0)
+    from render.config.loader import load_shot
+
+    data = load_shot(str(Path(__file__).resolve().parents[1] / "scenes" / f"{name}.yaml")).shot.model_dump(mode="json")
+    data["render"] = {**data["render"], "resolution": [width, height], "shutter": 0, "variant": variant}
+    data["output"] = {"dir": out_dir, "name": name, "preview": False, "pose_cache": False}
+    return Shot.model_validate(data)
+
+
+def denoise_check(args) -> int:
+    """RMSE of 16 spp denoised against 64 spp raw on three shots; prints a table of medians and ratios."""
+    from bench.support import BeautyFrame, frame_inputs
+
+    width, height = args.resolution
+    print(f"denoiser goal: 16 spp + OIDN under 64 spp raw; RMSE against {args.ref_spp} spp (in passes of "
+          f"{_MITSUBA_PASS_SPP}), {width}x{height}, no motion blur, median of {args.seeds} seeds")
+    print(f"{'shot':<18} {'frame':>5} | " + " | ".join(f"{c:>20}" for c in CHECK_CONFIGS)
+          + " | OIDN 16 / raw 64 (guide, AOV)")
+    ratios = []
+    for name, frame in CHECK_SCENES:
+        with tempfile.TemporaryDirectory(prefix="myriapod-bench-") as out:
+            plan = plan_shot(check_shot(name, out, frame, width, height, args.variant))
+        beauty = BeautyFrame(frame_inputs(plan, frame), args.variant, aov_spp=plan.shot.render.aov_spp)
+        passes = max(1, args.ref_spp // _MITSUBA_PASS_SPP)
+        ref = sum(beauty.render(args.ref_spp // passes, seed=100_000 + k)[0].astype(np.float64)
+                  for k in range(passes)) / passes
+        errors = {c: [] for c in CHECK_CONFIGS}
+        for seed in range(1, args.seeds + 1):
+            errors["raw 64"].append(_rmse(beauty.render(64, seed=1000 + seed)[0], ref))
+            errors["raw 16"].append(_rmse(beauty.render(16, seed=seed)[0], ref))
+            errors["OIDN 16 (guide pass)"].append(_rmse(beauty.render(16, seed=seed, denoise=True)[0], ref))
+            errors["OIDN 16 (AOV pass)"].append(_rmse(beauty.render(16, seed=seed, denoise=True, guides="aov")[0], ref))
+        m = {c: statistics.median(v) for c, v in errors.items()}
+        ratio = (m["OIDN 16 (guide pass)"] / m["raw 64"], m["OIDN 16 (AOV pass)"] / m["raw 64"])
+        ratios.append(ratio[0])
+        print(f"{name:<18} {frame:>5} | " + " | ".join(f"{m[c]:>20.5f}" for c in CHECK_CONFIGS)
+              + f" | {ratio[0]:.2f}, {ratio[1]:.2f}")
+    verdict = "met" if max(ratios) < 1 else "NOT met"
+    print(f"goal (OIDN 16 / raw 64 < 1 on every shot): {verdict}; worst {max(ratios):.2f}")
     return 0
 
 

@@ -69,7 +69,7 @@ class BeautyFrame:
     variant : str
         As ``render.variant`` (``auto`` picks the fastest that works).
     aov_spp : int
-        Samples per pixel of the AOV pass that guides the denoiser (as ``render.aov_spp``).
+        Samples per pixel of the AOV pass (as ``render.aov_spp``; it guides the denoiser with ``guides="aov"``).
     """
 
     def __init__(self, inputs: FrameInputs, variant: str = "auto", aov_spp: int = 4) -> None:
@@ -78,7 +78,7 @@ class BeautyFrame:
         self._renderer = Renderer(inputs.scene, spp=1, aov_spp=aov_spp)
         self._denoiser = Denoiser()
 
-    def render(self, spp: int, seed: int, denoise: bool = False) -> tuple[np.ndarray, float]:
+    def render(self, spp: int, seed: int, denoise: bool = False, guides: str = "guide") -> tuple[np.ndarray, float]:
         """Beauty pass of the frame, denoised with OIDN when asked.
 
         The meshes are written again before every render, so that the time
@@ -87,9 +87,11 @@ class BeautyFrame:
         Parameters
         ----------
         spp, seed : int
-        denoise : bool; also render the AOV pass (albedo, normals) and run
+        denoise : bool; also render the guide pass (albedo, normals) and run
             :class:`render.frames.denoise.Denoiser` on the beauty, as
             ``render.denoise: oidn`` does
+        guides : ``"guide"`` (the guide pass, as frames are denoised) or
+            ``"aov"`` (the AOV pass's regular strata, as frames were before)
 
         Returns
         -------
@@ -106,7 +108,8 @@ class BeautyFrame:
         if not denoise:
             return rgb, seconds
         start = time.perf_counter()
-        normal, albedo, _ = self._renderer.render_aux(int(seed))
+        guide_pass = self._renderer.render_guides if guides == "guide" else self._renderer.render_aux
+        normal, albedo, _ = guide_pass(int(seed))
         clean = self._denoiser(rgb, albedo, normal)
         if clean is None:
             raise RuntimeError(f"Open Image Denoise does not run here: {self._denoiser.failure}")

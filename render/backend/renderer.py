@@ -13,7 +13,7 @@ from typing import Callable
 
 import numpy as np
 
-from render.backend.scene import CAMERA, CAMERA_AUX, CAMERA_IDS, ID_GRID, MESH_TYPE
+from render.backend.scene import CAMERA, CAMERA_AUX, CAMERA_GUIDE, CAMERA_IDS, GUIDE_SPP, ID_GRID, MESH_TYPE
 from render.backend.variant import BackendError, render_threads, resolve_variant
 
 __all__ = [
@@ -180,12 +180,14 @@ class Renderer:
     writes new vertex positions and normals and the camera transform through
     ``mi.traverse`` and ``params.update()``, so compiled kernels are reused.
 
-    Four passes per frame, all with the frame number as seed:
+    Up to five passes per frame, all with the frame number as seed:
 
     - beauty: the scene's path tracer with its sensor ``camera`` (box filter,
       so that every sample lands in one pixel and sums are deterministic);
     - AOV: the ``aov`` integrator only (shading normal, albedo) with the
       sensor ``camera_aux`` (box filter, regular strata) at ``aov_spp``;
+    - guides (when denoising, :meth:`render_guides`): the same AOVs with the
+      sensor ``camera_guide`` (box filter, multijitter) at ``GUIDE_SPP``;
     - id: the ``aov`` integrator's ``uv``, ``depth`` and ``position`` at 1 spp
       through the pixel centre (``camera_aux`` samples stratified without
       jitter), box filtered, so each pixel holds the exact ids and depth of
@@ -216,6 +218,7 @@ class Renderer:
         self.params = mi.traverse(self.scene)
         sensors = {s.id(): s for s in self.scene.sensors()}
         self._camera, self._camera_aux, self._camera_ids = sensors[CAMERA], sensors[CAMERA_AUX], sensors[CAMERA_IDS]
+        self._camera_guide = sensors.get(CAMERA_GUIDE, self._camera_aux)
         self._aov = mi.load_dict({"type": "aov", "aovs": "nn:sh_normal,aa:albedo"})
         self._ids = mi.load_dict({"type": "aov", "aovs": "uv:uv,dd:depth,pp:position"})
         self._coverage = mi.load_dict({"type": "aov", "aovs": "uv:uv,dd:depth"})
@@ -243,8 +246,9 @@ class Renderer:
         to_world = mi.ScalarTransform4f().look_at(
             origin=[float(v) for v in origin], target=[float(v) for v in target], up=list(up)
         )
-        for sensor in (CAMERA, CAMERA_AUX, CAMERA_IDS):
-            self.params[f"{sensor}.to_world"] = to_world
+        for sensor in (CAMERA, CAMERA_AUX, CAMERA_IDS, CAMERA_GUIDE):
+            if f"{sensor}.to_world" in self.params:
+                self.params[f"{sensor}.to_world"] = to_world
         forward = np.asarray(target, float) - np.asarray(origin, float)
         self._eye = (np.asarray(origin, float), forward / np.linalg.norm(forward))
         self._pending_update += time.perf_counter() - start
@@ -279,26 +283,39 @@ class Renderer:
         timings["render"] = time.perf_counter() - start
         return rgba, timings
 
-    def render_aux(self, seed: int, spp: int | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
-        """AOV pass of the current state: shading normal, albedo (``spp``, default ``aov_spp``; box filtered).
-
-        Returns
-        -------
-        normal, albedo : arrays of float32, shape (H, W, 3)
-        timings : dict; seconds of ``update`` and ``aov``
-        """
+    def _aov_pass(self, sensor, seed: int, spp: int) -> tuple[np.ndarray, np.ndarray, dict]:
+        """Shading normal and albedo through ``sensor`` at ``spp``; arrays of float32, shape (H, W, 3)."""
         timings = {"update": self._update()}
         start = time.perf_counter()
-        aov = np.array(
-            self._mi.render(self.scene, sensor=self._camera_aux, integrator=self._aov, seed=seed,
-                            spp=self.aov_spp if spp is None else int(spp))
-        )
+        aov = np.array(self._mi.render(self.scene, sensor=sensor, integrator=self._aov, seed=seed, spp=int(spp)))
         timings["aov"] = time.perf_counter() - start
         # aov channels: nn.X, nn.Y, nn.Z, aa.R, aa.G, aa.B (after the film's own, if any)
         aov = aov[..., -6:]
         normal = np.ascontiguousarray(aov[..., 0:3], dtype=np.float32)
         albedo = np.ascontiguousarray(aov[..., 3:6], dtype=np.float32)
         return normal, albedo, timings
+
+    def render_aux(self, seed: int, spp: int | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
+        """AOV pass of the current state: shading normal, albedo (``spp``, default ``aov_spp``; box filtered,
+        regular strata: the frame's ``N`` and ``albedo`` channels).
+
+        Returns
+        -------
+        normal, albedo : arrays of float32, shape (H, W, 3)
+        timings : dict; seconds of ``update`` and ``aov``
+        """
+        return self._aov_pass(self._camera_aux, seed, self.aov_spp if spp is None else spp)
+
+    def render_guides(self, seed: int, spp: int | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
+        """The denoiser's guide pass: shading normal and albedo from jittered samples (``camera_guide``,
+        multijitter, box filtered like the beauty) at ``spp`` (default :data:`render.backend.scene.GUIDE_SPP`).
+
+        Returns
+        -------
+        normal, albedo : arrays of float32, shape (H, W, 3)
+        timings : dict; seconds of ``update`` and ``aov``
+        """
+        return self._aov_pass(self._camera_guide, seed, GUIDE_SPP if spp is None else spp)
 
     def render_ids(self, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
         """Id pass of the current state: exact joint and part ids and camera depth through each pixel centre.

@@ -21,8 +21,10 @@ from rig.terrain import Terrain
 __all__ = [
     "CAMERA",
     "CAMERA_AUX",
+    "CAMERA_GUIDE",
     "CAMERA_IDS",
     "FAR_CLIP",
+    "GUIDE_SPP",
     "ID_GRID",
     "MESH_TYPE",
     "NEAR_CLIP",
@@ -36,6 +38,16 @@ MESH_TYPE = "myriapod:mesh"
 CAMERA = "camera"
 CAMERA_AUX = "camera_aux"
 CAMERA_IDS = "camera_ids"
+CAMERA_GUIDE = "camera_guide"
+GUIDE_SPP = 16
+"""Samples per pixel of the denoiser's guide pass (albedo, normals; ``camera_guide``, jittered).
+
+Its guides must resolve what the beauty's samples resolve: from the AOV pass's
+regular 2x2 strata (``camera_aux``) the ground's sub-pixel grid lines alias,
+and OIDN, told the guides are clean, draws the aliased lines (RMSE against
+1024 spp at 16 spp, 320x180, bench shot / ``centipede_circle`` /
+``millipede_walk``: 0.0068 / 0.0072 / 0.0082 with those guides, 0.0059 /
+0.0069 / 0.0075 with 16 jittered samples; 64 gain 1 % more for 4x the cost)."""
 NEAR_CLIP, FAR_CLIP = 1e-3, 1e3
 """The sensors' clipping distances, metres."""
 ID_GRID = 4
@@ -235,7 +247,8 @@ def scene_dict(shot: Shot, parts: Mapping[str, object], walk_bounds: np.ndarray)
         shot's sampler, box filter), ``camera_aux`` (AOV and id passes:
         stratified without jitter, box filter), ``camera_ids`` (id pass: a film
         ``ID_GRID`` times larger each way, one random sample per film pixel,
-        box filter), ``sky``, ``sun``, ``ground``
+        box filter), ``camera_guide`` (the denoiser's guide pass: multijitter at
+        :data:`GUIDE_SPP`, box filter, like the beauty), ``sky``, ``sun``, ``ground``
         (a plane at y = 0, or the mesh of ``motion.terrain``) and one ``creature_<group>`` mesh entry per group present.
 
     Raises
@@ -257,6 +270,7 @@ def scene_dict(shot: Shot, parts: Mapping[str, object], walk_bounds: np.ndarray)
         CAMERA: _sensor(shot, {"type": render.sampler, "sample_count": int(render.spp)}, "box"),
         CAMERA_AUX: _sensor(shot, {"type": "stratified", "sample_count": 1, "jitter": False}, "box"),
         CAMERA_IDS: _sensor(shot, {"type": "independent", "sample_count": 1}, "box", scale=ID_GRID),
+        CAMERA_GUIDE: _sensor(shot, {"type": "multijitter", "sample_count": GUIDE_SPP}, "box"),
         "ground": _ground(render.ground, center, size),
     }
     if shot.motion.terrain is not None:

@@ -9,9 +9,15 @@ motion blur, the beauty. With motion blur (:mod:`render.frames.motion_blur`):
 2. one beauty pass per time sample, each with its pose and camera and
    ``ceil(spp / T)`` samples per pixel, seeded by
    :func:`render.frames.motion_blur.sample_seed`; the beauty is their mean;
-3. when denoising, an AOV pass per time sample too, with ``aov_spp / T``
-   samples (at least one), whose mean albedo and normal guide the denoiser
-   (they are blurred like the beauty, at the cost of one AOV pass).
+3. when denoising, a guide pass per time sample too, with ``GUIDE_SPP / T``
+   jittered samples (at least one), whose mean albedo and normal guide the
+   denoiser (they are blurred like the beauty, at the cost of one guide pass).
+
+The denoiser's guides come from their own pass (:meth:`Renderer.render_guides`:
+jittered samples, box filter, like the beauty), not from the AOV pass whose
+regular strata give the frame's ``N`` and ``albedo`` channels: guides that
+alias where the beauty does not (the ground's thin grid lines) are drawn into
+the denoised picture (see :data:`render.backend.scene.GUIDE_SPP`).
 
 Everything is deterministic: the same shot and frame give the same pixels.
 """
@@ -23,7 +29,7 @@ import time
 import numpy as np
 
 from render.backend.renderer import FrameImages, Renderer
-from render.backend.scene import mesh_key
+from render.backend.scene import GUIDE_SPP, mesh_key
 from render.frames.denoise import Denoiser
 from render.frames.idpass import IdTables, render_id_pass
 from render.frames.motion_blur import MotionBlur, sample_seed
@@ -54,7 +60,7 @@ def _blurred_beauty(renderer, rig, mesh, blur: MotionBlur, i: int, frame: int, s
                     want_aux: bool):
     """Mean beauty (H, W, 4) over the time samples of frame index ``i``, and the mean (albedo, normal) or None."""
     n = blur.spp_per_sample(spp)
-    aux_spp = max(1, renderer.aov_spp // blur.samples)
+    guide_spp = max(1, GUIDE_SPP // blur.samples)
     beauty = albedo = normal = None
     start = time.perf_counter()
     worlds = blur.world(i)  # (T, J, 4, 4); the rig posed at the samples, a chunk of frames at a time
@@ -66,7 +72,7 @@ def _blurred_beauty(renderer, rig, mesh, blur: MotionBlur, i: int, frame: int, s
         _add(timings, more)
         beauty = rgba.astype(np.float64) if beauty is None else beauty + rgba
         if want_aux:
-            nrm, alb, more = renderer.render_aux(sample_seed(frame, j), spp=aux_spp)
+            nrm, alb, more = renderer.render_guides(sample_seed(frame, j), spp=guide_spp)
             _add(timings, more)
             albedo = alb.astype(np.float64) if albedo is None else albedo + alb
             normal = nrm.astype(np.float64) if normal is None else normal + nrm
@@ -108,7 +114,11 @@ def render_frame(renderer: Renderer, plan, frame: int, denoiser: Denoiser | None
     if blur is None:
         rgba, more = renderer.render_beauty(seed=frame)
         _add(timings, more)
-        aux = (albedo, normal)
+        aux = None
+        if denoiser is not None:
+            guide_normal, guide_albedo, more = renderer.render_guides(seed=frame)
+            _add(timings, more)
+            aux = (guide_albedo, guide_normal)
     else:
         rgba, aux = _blurred_beauty(renderer, plan.rig, plan.mesh, blur, i, frame, plan.shot.render.spp, timings,
                                     want_aux=denoiser is not None)
