@@ -24,9 +24,9 @@ default Mitsuba's raw RMSE at ``--spp``; log-log interpolation) and the
 ratios; a Mitsuba | Cycles PNG goes to ``--vs-out``.
 
 ``--denoise-check`` (optional) measures only the denoiser's goal instead: on
-the bench shot and the shipped scenes ``centipede_circle`` and
-``millipede_walk`` (one frame each, no motion blur, at ``--resolution``; the
-goal was stated at 320x180), the RMSE against a ``--ref-spp`` reference of the
+the bench shot and the shipped scenes ``centipede_circle``, ``millipede_walk``,
+``centipede_strike`` and ``centipede_run`` (``--check-shots``; one frame each,
+no motion blur, at ``--resolution``), the RMSE against a ``--ref-spp`` reference of the
 raw beauty at 64 and 16 spp and of the 16 spp beauty denoised with the guide
 pass (as frames are) and with the AOV pass's regular strata (as before), the
 median over ``--seeds`` seeds, and the ratio denoised 16 / raw 64 (goal: < 1).
@@ -125,6 +125,8 @@ def main(argv=None) -> int:
     p.add_argument("--denoise-check", action="store_true",
                    help="measure the denoiser's goal (16 spp + OIDN against 64 spp raw) instead")
     p.add_argument("--seeds", type=int, default=3, help="seeds per figure of --denoise-check (default 3)")
+    p.add_argument("--check-shots", nargs="+", default=list(CHECK_SCENES), choices=list(CHECK_SCENES),
+                   help="shots of --denoise-check (default: all)")
     p.add_argument("--target-rmse", type=float, default=None,
                    help="RMSE for the time-to-error figures (default: Mitsuba's raw RMSE at --spp)")
     args = p.parse_args(argv)
@@ -317,8 +319,9 @@ def vs_cycles(args) -> int:
 
 # --------------------------------------------------------------------------- --denoise-check
 
-CHECK_SCENES = (("bench", 12), ("centipede_circle", 10), ("millipede_walk", 10))
-"""Shot and frame of each ``--denoise-check`` row: the bench shot and two shipped scenes."""
+CHECK_SCENES = {"bench": 12, "centipede_circle": 10, "millipede_walk": 10, "centipede_strike": 10, "centipede_run": 10}
+"""Shot and frame of each ``--denoise-check`` row: the bench shot and shipped scenes (``centipede_run``: a terrain,
+no grid lines)."""
 CHECK_CONFIGS = ("raw 64", "raw 16", "OIDN 16 (guide pass)", "OIDN 16 (AOV pass)")
 
 
@@ -344,7 +347,8 @@ def denoise_check(args) -> int:
     print(f"{'shot':<18} {'frame':>5} | " + " | ".join(f"{c:>20}" for c in CHECK_CONFIGS)
           + " | OIDN 16 / raw 64 (guide, AOV)")
     ratios = []
-    for name, frame in CHECK_SCENES:
+    for name in args.check_shots:
+        frame = CHECK_SCENES[name]
         with tempfile.TemporaryDirectory(prefix="myriapod-bench-") as out:
             plan = plan_shot(check_shot(name, out, frame, width, height, args.variant))
         beauty = BeautyFrame(frame_inputs(plan, frame), args.variant, aov_spp=plan.shot.render.aov_spp)
