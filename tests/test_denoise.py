@@ -40,9 +40,10 @@ def _rmse(a, b) -> float:
 def test_denoising_lowers_the_error_on_an_untuned_shot(tmp_path):
     """``scenes/centipede_circle.yaml`` (nothing was tuned on it), frame 10 at 320x180, against 256 spp.
 
-    The issue's goal, 16 spp denoised under 64 spp raw, is not met (see the
-    README's bench table: about 33 spp raw): ``bench/render.py --vs-cycles``
-    prints it; this test keeps what holds, a clearly lower error at equal spp.
+    The issue's goal, 16 spp denoised under 64 spp raw, is not met (at
+    320x180 the denoised error is 1.4-1.8x the raw 64 spp one on five shots):
+    ``bench/render.py --denoise-check`` prints it; this test keeps what holds,
+    a clearly lower error at equal spp.
     """
     base = load_shot("scenes/centipede_circle.yaml").shot.model_dump(mode="json")
 
