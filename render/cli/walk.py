@@ -35,7 +35,7 @@ from render.config.scenes import DEFAULT_SCENE
 from render.config.shot import CameraMode, Shot
 from render.farm.openjd import MAX_CHUNK, job_template, path_default, write_job_template
 from render.frames.ranges import parse_frames
-from render.frames.render_shot import write_preview
+from render.frames.render_shot import write_preview, write_preview_once
 from render.frames.sequence import frame_path, frames_done, plan_shot, render_sequence
 
 __all__ = ["walk_main", "turntable_main"]
@@ -144,6 +144,10 @@ def _print_preview(shot: Shot, paths: list) -> None:
     print(f"wrote {mp4} and {sheet}")
 
 
+def _frame_list(frames: list) -> str:
+    return ",".join(str(f) for f in frames)
+
+
 def _render(args: argparse.Namespace, plan, frames: tuple[int, ...] | None):
     """Render in this process, or on Dask with ``--workers``/``--scheduler``.
 
@@ -186,11 +190,18 @@ def _run(argv, turntable: bool) -> int:
         raise shot_file.error(("render", "variant"), str(err).split(": ", 1)[-1]) from err
     if report.skipped:
         print(f"{len(report.skipped)} frames already finished, skipped (--force renders them again)")
+    if report.taken_over:
+        print(f"took over {len(report.taken_over)} frames claimed by runs that are gone: {_frame_list(report.taken_over)}")
     if report.rendered:
+        print(f"rendered frames {_frame_list(report.rendered)}")
         print(report.summary())
+    if report.elsewhere:
+        print(f"{len(report.elsewhere)} frames left to other runs that claimed them: {_frame_list(report.elsewhere)}; "
+              "the run that finishes the last frame writes the preview")
     preview = shot.output.preview if args.preview is None else args.preview
-    if preview and report.paths:
-        _print_preview(shot, report.paths)
+    if preview and report.paths and report.finished:
+        written = write_preview_once(shot, report.paths)
+        print(f"wrote {written[0]} and {written[1]}" if written else "preview up to date")
     print(f"frames in {shot.output.dir}/{shot.output.name}.####.exr")
     return 0
 

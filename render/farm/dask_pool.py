@@ -42,6 +42,7 @@ from render.frames.sequence import (
     STAGES,
     Plan,
     SequenceReport,
+    finish_sequence,
     plan_shot,
     render_sequence,
     start_sequence,
@@ -169,7 +170,7 @@ def _plan_once(shot: Shot) -> Plan:
 def _render_chunk(shot: Shot, frames: list[int], force: bool, variant: str | None, topic: str) -> SequenceReport:
     """Task body: render ``frames`` of ``shot`` in this worker process."""
     return render_sequence(_plan_once(shot), frames=frames, force=force, variant=variant,
-                           progress=_FrameEvents(topic))
+                           progress=_FrameEvents(topic), finish=False)
 
 
 def _worker_shot(shot: Shot) -> Shot:
@@ -256,6 +257,7 @@ def render_on_dask(
     shot = plan.shot
     report, todo = start_sequence(plan, frames, force)
     if not todo:
+        report.finished = finish_sequence(plan, report)
         return report
     workers = len(client.scheduler_info(n_workers=-1)["workers"])
     size = chunk or default_chunk(len(todo), workers)
@@ -286,4 +288,5 @@ def render_on_dask(
     report.first_frame_s = tally.first_frame_s
     if tally.bar:
         tally.bar.finish()
+    report.finished = finish_sequence(plan, report)
     return report

@@ -12,10 +12,11 @@ from pathlib import Path
 from typing import Sequence
 
 from render.config.shot import Shot
+from render.frames.claims import claim
 from render.frames.film import write_contact_sheet, write_mp4
-from render.frames.sequence import SequenceReport, plan_shot, render_sequence, shot_digest
+from render.frames.sequence import SequenceReport, is_up_to_date, plan_shot, render_sequence, shot_digest
 
-__all__ = ["burnin_lines", "preview_paths", "render_shot", "write_preview"]
+__all__ = ["burnin_lines", "preview_paths", "render_shot", "write_preview", "write_preview_once"]
 
 
 def preview_paths(shot: Shot) -> tuple[Path, Path]:
@@ -56,6 +57,21 @@ def write_preview(shot: Shot, frames: Sequence[Path], mp4: Path | None = None,
             write_contact_sheet(frames, sheet, view=view, labels=labels))
 
 
+def write_preview_once(shot: Shot, frames: Sequence[Path]) -> tuple[Path, Path] | None:
+    """:func:`write_preview` in ``output.dir`` by one of the runs that share it: under the shot's finishing
+    claim, and only when film or sheet is missing or older than a frame. None when it was left alone."""
+    mp4, sheet = preview_paths(shot)
+    mine, _ = claim(Path(shot.output.dir) / f"{shot.output.name}.finish")
+    if mine is None:
+        return None
+    try:
+        if is_up_to_date(mp4, frames) and is_up_to_date(sheet, frames):
+            return None
+        return write_preview(shot, frames)
+    finally:
+        mine.release()
+
+
 def render_shot(
     shot: Shot,
     frames: Sequence[int] | None = None,
@@ -65,7 +81,8 @@ def render_shot(
     preview: bool | None = None,
     progress: bool = True,
 ) -> SequenceReport:
-    """Render ``frames`` of ``shot`` (default all) to EXRs, skipping finished ones, then its preview.
+    """Render ``frames`` of ``shot`` (default all) to EXRs, skipping finished ones and ones other runs
+    have claimed, then its preview if this run finished the shot (``SequenceReport.finished``).
 
     Parameters
     ----------
@@ -94,6 +111,6 @@ def render_shot(
     """
     plan = plan_shot(shot)
     report = render_sequence(plan, frames=frames, force=force, variant=variant, progress=progress)
-    if (shot.output.preview if preview is None else preview) and report.paths:
-        write_preview(shot, report.paths)
+    if (shot.output.preview if preview is None else preview) and report.finished and report.paths:
+        write_preview_once(shot, report.paths)
     return report

@@ -9,6 +9,12 @@ disk counts as done when it reads back whole, has every channel, the shot's
 resolution and the digest of the shot that made it (``myriapodShot``
 attribute); a rerun renders only the frames that are not done, ``force``
 renders them all. Temporary files of killed runs are removed at start.
+
+Runs that share ``output.dir`` cooperate (:mod:`render.frames.claims`): each
+frame is claimed before it is rendered, claimed frames are left to their
+claimant, claims of killed runs are taken over, and the pose cache is written
+by the run that finds every requested frame done (:func:`finish_sequence`),
+once: a cache newer than every frame is left alone.
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ from render.backend.scene import scene_dict
 from render.config.shot import PART_GROUPS, CameraMode, Shot
 from render.frames import cryptomatte, header
 from render.frames.camera import CameraPath, camera_path
+from render.frames.claims import claim
 from render.frames.denoise import Denoiser
 from render.frames.exr import is_complete_exr, read_header, write_exr
 from render.frames.idpass import IdTables
@@ -53,7 +60,9 @@ __all__ = [
     "frame_attributes",
     "frame_channels",
     "frame_path",
+    "finish_sequence",
     "frames_done",
+    "is_up_to_date",
     "pixel_type",
     "plan_shot",
     "render_sequence",
@@ -142,10 +151,16 @@ class SequenceReport:
     stages : dict of str to list of float; seconds per rendered frame per stage
     first_frame_s : float; from the start of the run to the first frame on disk
     variant : str
+    elsewhere : list of int; frames another live run had claimed, left to it
+    taken_over : list of int; frames whose stale claim (a killed run's) this run took over
+    finished : bool; every requested frame is done and this run finished the shot (:func:`finish_sequence`)
     """
 
     rendered: list = field(default_factory=list)
     skipped: list = field(default_factory=list)
+    elsewhere: list = field(default_factory=list)
+    taken_over: list = field(default_factory=list)
+    finished: bool = False
     paths: list = field(default_factory=list)
     stages: dict = field(default_factory=lambda: {s: [] for s in STAGES})
     first_frame_s: float = 0.0
@@ -315,10 +330,10 @@ def _remove_stale_temporaries(shot: Shot) -> None:
 
 
 def start_sequence(plan: Plan, frames: Sequence[int] | None, force: bool) -> tuple[SequenceReport, list[int]]:
-    """What every renderer of a shot does first: check the frames, clean up, write the pose cache.
+    """What every renderer of a shot does first: check the frames, clean up.
 
-    Makes ``output.dir``, removes killed runs' temporaries, finds the frames
-    already finished (unless ``force``) and writes the pose cache of a walk.
+    Makes ``output.dir``, removes killed runs' temporaries and finds the frames
+    already finished (unless ``force``).
 
     Returns
     -------
@@ -342,9 +357,41 @@ def start_sequence(plan: Plan, frames: Sequence[int] | None, force: bool) -> tup
     report = SequenceReport(paths=[frame_path(shot, f) for f in frames])
     report.skipped = [] if force else frames_done(shot, frames)
     todo = [f for f in frames if f not in set(report.skipped)]
-    if shot.output.pose_cache and shot.camera.mode is not CameraMode.TURNTABLE:
-        write_pose_cache(out_dir / f"{shot.output.name}.pose.npz", plan.rig, plan.pose)
     return report, todo
+
+
+def is_up_to_date(path: Path, frames: Sequence[Path]) -> bool:
+    """Whether the file ``path`` exists and is no older than any of the files ``frames``."""
+    try:
+        made = path.stat().st_mtime_ns
+        return all(made >= Path(f).stat().st_mtime_ns for f in frames)
+    except FileNotFoundError:
+        return False
+
+
+def finish_sequence(plan: Plan, report: SequenceReport) -> bool:
+    """Whether this run finishes the shot: every frame of ``report.paths`` is done and this
+    run holds the shot's finishing claim; it then writes the pose cache of a walk unless it is up to date.
+
+    Callers that write films do so when this returns True (and release nothing: the claim is gone
+    when this returns).
+    """
+    shot = plan.shot
+    frames = [int(f) for f in plan.frames if frame_path(shot, int(f)) in set(report.paths)]
+    if len(frames_done(shot, frames)) < len(report.paths):
+        return False
+    out_dir = Path(shot.output.dir)
+    mine, _ = claim(out_dir / f"{shot.output.name}.finish")
+    if mine is None:
+        return False
+    try:
+        cache = out_dir / f"{shot.output.name}.pose.npz"
+        if shot.output.pose_cache and shot.camera.mode is not CameraMode.TURNTABLE \
+                and not is_up_to_date(cache, report.paths):
+            write_pose_cache(cache, plan.rig, plan.pose)
+    finally:
+        mine.release()
+    return True
 
 
 def _per_frame(plan: Plan, frame: int) -> dict:
@@ -364,8 +411,9 @@ def render_sequence(
     force: bool = False,
     variant: str | None = None,
     progress: Progress | None | bool = True,
+    finish: bool = True,
 ) -> SequenceReport:
-    """Render ``frames`` of a planned shot to EXR files, skipping finished ones.
+    """Render ``frames`` of a planned shot to EXR files, skipping finished ones and ones other runs claimed.
 
     Parameters
     ----------
@@ -378,6 +426,8 @@ def render_sequence(
         Overrides ``render.variant``.
     progress : Progress, bool
         True: a :class:`Progress` on stderr; False or None: silent.
+    finish : bool
+        Call :func:`finish_sequence` at the end (farm workers rendering a part leave it to the client).
 
     Returns
     -------
@@ -395,6 +445,8 @@ def render_sequence(
     report, todo = start_sequence(plan, frames, force)
     report.variant = choose_variant(variant or shot.render.variant)
     if not todo:
+        if finish:
+            report.finished = finish_sequence(plan, report)
         return report
 
     scene = scene_dict(shot, plan.mesh.parts, _walk_bounds(plan))
@@ -403,11 +455,25 @@ def render_sequence(
     bar = Progress(len(todo)) if progress is True else (progress or None)
     tables = IdTables.from_rig(plan.rig)
     attributes = frame_attributes(plan, tables, report.variant)
+    digest = shot_digest(shot)
     for frame in todo:
         t0 = time.perf_counter()
-        images = render_frame(renderer, plan, frame, denoiser, tables)
-        t1 = time.perf_counter()
-        write_exr(frame_path(shot, frame), exr_channels(images), attributes={**attributes, **_per_frame(plan, frame)})
+        path = frame_path(shot, frame)
+        mine, stale = claim(path)
+        if mine is None:
+            report.elsewhere.append(frame)
+            continue
+        try:
+            if stale is not None:
+                report.taken_over.append(frame)
+            if not force and _is_done(path, shot, digest):  # finished by another run since start_sequence
+                report.skipped.append(frame)
+                continue
+            images = render_frame(renderer, plan, frame, denoiser, tables)
+            t1 = time.perf_counter()
+            write_exr(path, exr_channels(images), attributes={**attributes, **_per_frame(plan, frame)})
+        finally:
+            mine.release()
         timings = dict(images.timings, write=time.perf_counter() - t1)
         for stage in STAGES:
             report.stages[stage].append(timings[stage])
@@ -418,4 +484,6 @@ def render_sequence(
             bar.frame_done(frame, time.perf_counter() - t0)
     if bar:
         bar.finish()
+    if finish:
+        report.finished = finish_sequence(plan, report)
     return report
