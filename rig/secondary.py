@@ -25,7 +25,7 @@ from .maths import rodrigues_matrix, smoothstep
 from .params import AntennaParams, SpringParams, SweepParams
 from .skeleton import Part, Rig
 
-__all__ = ["antenna_chains", "secondary_motion"]
+__all__ = ["SpringFollower", "antenna_chains", "secondary_motion", "spring_followers", "sweep_clock"]
 
 _MOVING = 0.02  # body lengths per second at which the sweep clock runs at full rate
 _PITCH_PERIOD = 0.618  # pitch period relative to yaw's
@@ -41,33 +41,47 @@ def antenna_chains(rig: Rig, parts=(Part.ANTENNA, Part.REAR_ANTENNA)) -> list[tu
     return chains
 
 
-def secondary_motion(rig: Rig, world: np.ndarray, params: AntennaParams, times: np.ndarray, speed: np.ndarray) -> None:
+class SpringFollower:
+    """The virtual tip of one chain over the whole shot: ``path`` (N+1, 3) on the grid ``t0 + h n``."""
+
+    def __init__(self, t0: float, h: float, path: np.ndarray):
+        self.t0, self.h, self.path = t0, h, path
+
+    def at(self, times: np.ndarray) -> np.ndarray:
+        """The follower at ``times`` (F,): its nearest grid sample, shape (F, 3)."""
+        n = len(self.path) - 1
+        return self.path[np.clip(np.rint((times - self.t0) / self.h).astype(int), 0, n)]
+
+
+def secondary_motion(rig: Rig, world: np.ndarray, params: AntennaParams, times: np.ndarray, clock: np.ndarray,
+                     followers: list | None = None) -> None:
     """Sweep and spring the antenna chains of ``world`` (F, J, 4, 4) in place.
 
     Parameters
     ----------
     times : array, shape (F,); seconds
-    speed : array, shape (F,); head speed, m/s (runs the sweep clock)
+    clock : array, shape (F,); the sweep clock at ``times`` (:func:`sweep_clock`)
+    followers : list of SpringFollower, one per chain of :func:`antenna_chains`, or None: no spring
     """
     chains = antenna_chains(rig)
     if not chains:
         return
     if params.sweep.enabled:
-        clock = _sweep_clock(times, speed / rig.body_length)
         for i, (part, chain) in enumerate(chains):
-            if part is Part.ANTENNA and clock[-1] > params.sweep.ease_in / 2:
-                moving = np.flatnonzero(clock > params.sweep.ease_in / 2)  # frames before are left exactly as they are
+            moving = np.flatnonzero(clock > params.sweep.ease_in / 2)  # frames before are left exactly as they are
+            if part is Part.ANTENNA and len(moving):
                 parent = world[moving, rig.parents[chain[0]], :3, :3]
                 joints = world[moving[:, None], chain[None, :]]  # only the chain's joints: the whole pose is large
                 _rotate_chain(joints, np.arange(len(chain)), _sweep(parent, params.sweep, clock[moving], i))
                 world[moving[:, None], chain[None, :]] = joints
-    if params.spring is not None and len(times) > 1:
-        for _, chain in chains:
-            _spring_chain(world, chain, params.spring, times)
+    if params.spring is not None and followers is not None:
+        for (_, chain), follower in zip(chains, followers):
+            _bend_to(world, chain, params.spring, follower.at(times))
 
 
-def _sweep_clock(times: np.ndarray, bl_per_s: np.ndarray) -> np.ndarray:
-    """Seconds of sweep so far, shape (F,): time, weighted by how much the creature moves."""
+def sweep_clock(times: np.ndarray, bl_per_s: np.ndarray) -> np.ndarray:
+    """Seconds of sweep so far, shape (F,): time, weighted by how much the creature moves
+    (the trapezoid rule over ``times``, the shot's frame times)."""
     active = np.minimum(np.abs(bl_per_s) / _MOVING, 1.0)
     return np.concatenate([[0.0], np.cumsum(0.5 * (active[1:] + active[:-1]) * np.diff(times))])
 
@@ -102,22 +116,38 @@ def _interpolate(times: np.ndarray, values: np.ndarray, at: np.ndarray) -> tuple
     return values[i] + u * (values[i + 1] - values[i]), slope
 
 
-def _spring_chain(world: np.ndarray, chain: np.ndarray, spring: SpringParams, times: np.ndarray) -> None:
-    """Bend ``chain`` towards a spring-damped follower of its tip."""
-    base, tip = world[:, chain[0], :3, 3], world[:, chain[-1], :3, 3]
+def spring_followers(tips: np.ndarray, spring: SpringParams, times: np.ndarray) -> list[SpringFollower]:
+    """Integrate each chain's spring-damped follower over the shot.
+
+    Parameters
+    ----------
+    tips : array, shape (F, C, 3); each chain's tip at the shot's frame ``times`` (F,), before the spring
+    """
     h = 1.0 / spring.rate
-    steps = int(np.ceil((times[-1] - times[0]) / h))
+    steps = int(np.ceil((times[-1] - times[0]) / h)) if len(times) > 1 else 0
     grid = times[0] + h * np.arange(steps + 1)
-    q, dq = _interpolate(times, tip, grid)
-    k, c = spring.stiffness, 2.0 * spring.damping * np.sqrt(spring.stiffness)
-    p, v = tip[0].copy(), dq[0].copy()
-    path = np.empty_like(q)
-    path[0] = p
-    for n in range(steps):  # semi-implicit Euler: stable for h * sqrt(k) < 1
-        v += h * (k * (q[n + 1] - p) + c * (dq[n] - v))
-        p += h * v
-        path[n + 1] = p
-    follower = path[np.clip(np.rint((times - times[0]) / h).astype(int), 0, steps)]
+    out = []
+    for c in range(tips.shape[1]):
+        tip = tips[:, c]
+        if steps == 0:
+            out.append(SpringFollower(float(times[0]), h, tip[:1].copy()))
+            continue
+        q, dq = _interpolate(times, tip, grid)
+        k, damp = spring.stiffness, 2.0 * spring.damping * np.sqrt(spring.stiffness)
+        p, v = tip[0].copy(), dq[0].copy()
+        path = np.empty_like(q)
+        path[0] = p
+        for n in range(steps):  # semi-implicit Euler: stable for h * sqrt(k) < 1
+            v += h * (k * (q[n + 1] - p) + damp * (dq[n] - v))
+            p += h * v
+            path[n + 1] = p
+        out.append(SpringFollower(float(times[0]), h, path))
+    return out
+
+
+def _bend_to(world: np.ndarray, chain: np.ndarray, spring: SpringParams, follower: np.ndarray) -> None:
+    """Bend ``chain`` of ``world`` (F, J, 4, 4) towards the virtual tip ``follower`` (F, 3)."""
+    base, tip = world[:, chain[0], :3, 3], world[:, chain[-1], :3, 3]
     rigid, lagged = tip - base, follower - base
     axis = np.cross(rigid, lagged)
     norm = np.linalg.norm(axis, axis=-1)

@@ -23,9 +23,10 @@ by the biology):
 
 from __future__ import annotations
 
+import dataclasses
 import warnings
 from dataclasses import dataclass
-from typing import Optional
+from typing import Iterator, Optional
 
 import numpy as np
 
@@ -38,7 +39,7 @@ from .lifts import Lifts
 from .limits import limit_stride
 from .params import CreatureParams, MotionParams
 from .path import GroundPath
-from .secondary import secondary_motion
+from .secondary import antenna_chains, secondary_motion, spring_followers, sweep_clock
 from .skeleton import Pose, Rig
 from .speed import head_arc_length, speed_at
 from .spine import spine_on_curve, spine_on_path
@@ -47,7 +48,8 @@ from .terrain import Terrain, drape
 from .tube_sizes import tube_sizes
 from .wave import WaveClock
 
-__all__ = ["walk", "walk_gait", "frame_times", "Walk"]
+__all__ = ["OutOfReach", "Walk", "WalkPlan", "WalkSample", "frame_times", "plan_walk", "walk", "walk_at",
+           "walk_chunks", "walk_gait"]
 
 _UP = np.array([0.0, 1.0, 0.0])
 _VISIBLE_SWING = 3  # frames a swing needs to read as a step
@@ -75,33 +77,143 @@ class Walk:
     terrain: Optional[Terrain] = None
 
 
+@dataclass(frozen=True)
+class WalkPlan:
+    """The whole shot's walk, cheap to hold: what the pose at any time needs (:func:`plan_walk`).
+
+    Sizes: the wave clock's grid, the step schedule (O(steps)), and a few
+    scalars per frame (sweep clock) or per spring grid step; never a pose.
+    """
+
+    rig: Rig
+    creature: CreatureParams
+    motion: MotionParams
+    fps: float
+    frames: tuple[int, int]
+    path: GroundPath
+    gait: Gait
+    clock: WaveClock
+    terrain: Optional[Terrain]
+    steps: Steps
+    body: BodyOffset
+    chains: LegChains
+    bones: np.ndarray  # (S-1,) spine bone lengths
+    undulating: bool  # the body wave acts somewhere in the shot
+    paw_offsets: np.ndarray  # (L,) gait phase offsets at the first frame (desynchronise the pawing)
+    sweep_times: np.ndarray  # (F,) frame times
+    sweep_values: np.ndarray  # (F,) sweep clock at them
+    followers: Optional[list] = None  # SpringFollower per antenna chain
+
+    @property
+    def times(self) -> np.ndarray:
+        return frame_times(self.fps, self.frames)
+
+
+@dataclass(frozen=True)
+class WalkSample:
+    """The walk evaluated at some times (:func:`walk_at`); shapes as in :class:`Walk`, plus ``overreach`` (F, L)."""
+
+    world: np.ndarray
+    contact: np.ndarray
+    s_head: np.ndarray
+    spine_arc: np.ndarray
+    phase: np.ndarray
+    targets: np.ndarray
+    overreach: np.ndarray
+
+
 def walk(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, frames: tuple[int, int]) -> Walk:
-    """The walking rig with its intermediate results (see ``Walk``)."""
+    """The walking rig with its intermediate results (see ``Walk``): :func:`plan_walk`, then
+    :func:`walk_at` every frame at once."""
+    plan = plan_walk(rig, creature, motion, fps, frames)
+    sample = walk_at(plan, plan.times)
+    _warn_out_of_reach(rig, sample.overreach, frames[0])
+    pose = Pose(world=sample.world, contact=sample.contact, fps=float(fps), frame_start=int(frames[0]))
+    return Walk(pose, plan.path, plan.gait, sample.s_head, sample.spine_arc, sample.phase, sample.targets,
+                plan.steps, plan.clock, plan.terrain)
+
+
+def walk_chunks(plan: WalkPlan, chunk: int) -> Iterator[Pose]:
+    """The plan's pose ``chunk`` frames at a time, in order; equal to :func:`walk`'s pose cut in pieces.
+
+    The out-of-reach warnings come once, after the last chunk.
+    """
+    first, last = plan.frames
+    reach = OutOfReach(plan.rig, first, last - first + 1)
+    for a in range(first, last + 1, chunk):
+        b = min(a + chunk - 1, last)
+        sample = walk_at(plan, frame_times(plan.fps, (a, b)))
+        reach.add(a - first, sample.overreach)
+        yield Pose(world=sample.world, contact=sample.contact, fps=float(plan.fps), frame_start=a)
+    reach.warn()
+
+
+def plan_walk(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float,
+              frames: tuple[int, int]) -> WalkPlan:
+    """Everything about the shot's walk that is not a pose: path, gait, wave clock, steps, springs.
+
+    Also gives the shot's warnings about the gait (short swings, shortened stride).
+
+    Raises
+    ------
+    RigInputError
+        A path that turns too tightly, or an error of the gait.
+    """
     path = GroundPath.from_params(motion.path)
     _check_turns(path, creature)
     times = frame_times(fps, frames)
     gait = walk_gait(rig, creature, motion)
-    s_head = head_arc_length(motion.speed, times, start=motion.path.start)
-    pairs = _pair_index(rig)
-    clock = WaveClock(motion.speed, gait, pairs, rig.leg_side, motion.path.start,
-                      (times[0], times[-1] + gait.max_swing + 0.05))
+    margin = 1.0 / fps  # sub-frame times of the first and last frames' shutters
+    clock = WaveClock(motion.speed, gait, _pair_index(rig), rig.leg_side, motion.path.start,
+                      (times[0] - margin, times[-1] + gait.max_swing + 0.05 + margin))
     terrain = Terrain(motion.terrain) if motion.terrain is not None else None
     if terrain is not None:
         span = (clock.s.min() - 1.5 * rig.body_length, clock.s.max() + 0.5 * rig.body_length)
         feet = np.abs(rig.rest_positions[rig.feet, 0]).mean() if len(rig.legs) else 0.0
         path = drape(path, terrain, span, feet)
+    spine_rest = rig.rest_positions[rig.spine]
+    bones = np.linalg.norm(np.diff(spine_rest, axis=0), axis=1)
+    body = BodyOffset(rig, creature, motion, clock, fps)
+    speed = speed_at(motion.speed, times)
+    steps = plan_steps(clock, gait, Footholds(rig, path, body, terrain), float(times[-1] + margin))
+    _warn_short_swings(steps, clock, gait, fps, frames)
+    _warn_shortened_stride(rig, gait, speed, frames)
+    phase0 = clock.leg_phase(times[:1])[0]
+    plan = WalkPlan(
+        rig, creature, motion, float(fps), frames, path, gait, clock, terrain, steps, body,
+        LegChains.from_rig(rig, creature), bones, body.wave is not None and bool(body.amplitude(times).any()),
+        phase0 - np.floor(phase0), times, sweep_clock(times, speed / rig.body_length),
+    )
+    if motion.antennae.spring is None or not antenna_chains(rig):
+        return plan
+    tips = np.concatenate([_antenna_tips(plan, times[i : i + _TIP_CHUNK]) for i in range(0, len(times), _TIP_CHUNK)])
+    return dataclasses.replace(plan, followers=spring_followers(tips, motion.antennae.spring, times))
 
+
+_TIP_CHUNK = 256  # frames per pass when the springs' drivers are collected
+
+
+def _antenna_tips(plan: WalkPlan, times: np.ndarray) -> np.ndarray:
+    """Each antenna chain's tip before its spring at ``times`` (F,), shape (F, C, 3)."""
+    world = walk_at(plan, times, legs=False).world
+    return np.stack([world[:, chain[-1], :3, 3] for _, chain in antenna_chains(plan.rig)], axis=1)
+
+
+def walk_at(plan: WalkPlan, times: np.ndarray, legs: bool = True) -> WalkSample:
+    """The walk's pose at any ``times`` (F,), seconds: each time depends only on the plan.
+
+    ``legs=False`` leaves the legs riding rigidly on the body (for the springs' drivers).
+    """
+    rig, motion, path, terrain, clock = plan.rig, plan.motion, plan.path, plan.terrain, plan.clock
+    times = np.asarray(times, dtype=float)
     rest = rig.rest_positions
     spine_rest = rest[rig.spine]
-    bones = np.linalg.norm(np.diff(spine_rest, axis=0), axis=1)
-    spine_arc, spine_world = spine_on_path(path, s_head, bones, rig.ride_height)
-
-    chains = LegChains.from_rig(rig, creature)
+    s_head = head_arc_length(motion.speed, times, start=motion.path.start)
+    spine_arc, spine_world = spine_on_path(path, s_head, plan.bones, rig.ride_height)
+    chains = plan.chains
     phase = clock.leg_phase(times)
-    speed = speed_at(motion.speed, times)
-    lifts = Lifts(motion.lifts, spine_rest[0, 2] - spine_rest[:, 2], fps, np.arange(frames[0], frames[1] + 1))
-    body = BodyOffset(rig, creature, motion, clock, fps)
-    moved = _displace_spine(rig, motion, path, terrain, body, lifts, times, s_head, spine_arc, bones)
+    lifts = Lifts(motion.lifts, spine_rest[0, 2] - spine_rest[:, 2], plan.fps, 1.0 + times * plan.fps)
+    moved = _displace_spine(rig, plan, lifts, times, s_head, spine_arc)
     if moved is not None:
         spine_arc, spine_world = moved
 
@@ -113,37 +225,38 @@ def walk(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, f
     if moved is not None:  # the root stays one ride height under the moved head
         world[:, 0, :3, 3] = spine_world[:, 0, :3, 3] - rig.ride_height * _UP
 
-    steps = plan_steps(clock, gait, Footholds(rig, path, body, terrain), float(times[-1]))
-    targets, contact, shape = steps.targets(clock, times)
-    parents = world[:, chains.hip_parent]  # each leg's trunk joint
-    targets = _tuck(targets, shape * gait.tuck, parents, chains.hip_offset)
-    if terrain is not None:
-        swinging = ~contact
-        ground = terrain.height(targets[..., 0], targets[..., 2])
-        targets[..., 1] = np.where(swinging, np.maximum(targets[..., 1], ground), targets[..., 1])
-    _warn_short_swings(steps, clock, gait, fps, frames)
-    _warn_shortened_stride(rig, gait, speed, frames)
-    if lifts:
-        hips = parents.copy()
-        hips[..., :3, 3] += np.einsum("flij,lj->fli", parents[..., :3, :3], chains.hip_offset)
-        offsets = phase[0] - np.floor(phase[0])
-        targets, contact = lifts.release(
-            spine_rest[0, 2] - rest[rig.legs[:, 0], 2], _leg_slack(chains, rest[rig.legs[:, 0], 1] - rest[rig.feet, 1]),
-            targets, contact, _neutral_feet(rig, chains, parents), hips, times, offsets,
-        )
+    targets, contact, shape = plan.steps.targets(clock, times)
+    overreach = np.zeros(contact.shape)
+    solved_joints = [[0], rig.spine]
+    if legs:
+        parents = world[:, chains.hip_parent]  # each leg's trunk joint
+        targets = _tuck(targets, shape * plan.gait.tuck, parents, chains.hip_offset)
+        if terrain is not None:
+            swinging = ~contact
+            ground = terrain.height(targets[..., 0], targets[..., 2])
+            targets[..., 1] = np.where(swinging, np.maximum(targets[..., 1], ground), targets[..., 1])
+        if lifts:
+            hips = parents.copy()
+            hips[..., :3, 3] += np.einsum("flij,lj->fli", parents[..., :3, :3], chains.hip_offset)
+            slack = _leg_slack(chains, rest[rig.legs[:, 0], 1] - rest[rig.feet, 1])
+            targets, contact = lifts.release(
+                spine_rest[0, 2] - rest[rig.legs[:, 0], 2], slack,
+                targets, contact, _neutral_feet(rig, chains, parents), hips, times, plan.paw_offsets,
+            )
+        leg_world = _leg_view(world, rig.legs)
+        solved = solve_legs(chains, parents, targets, out=leg_world)  # written into the pose where it is a view
+        overreach = solved.overreach
+        keep_knees(chains, parents, solved, plan.creature.species.leg.knee_rule, tube_sizes(rig, plan.creature),
+                   rig.leg_segment - 1, rig.leg_side)  # turns the solution's legs in place
+        if not np.shares_memory(leg_world, world):
+            world[:, rig.legs] = leg_world
+        solved_joints.append(rig.legs.ravel())
 
-    leg_world = _leg_view(world, rig.legs)
-    solved = solve_legs(chains, parents, targets, out=leg_world)  # written into the pose where it is a view
-    _warn_out_of_reach(rig, solved.overreach, frames[0])
-    keep_knees(chains, parents, solved, creature.species.leg.knee_rule, tube_sizes(rig, creature),
-               rig.leg_segment - 1, rig.leg_side)  # turns the solution's legs in place
-    if not np.shares_memory(leg_world, world):
-        world[:, rig.legs] = leg_world
-
-    _ride_rigidly(rig, world, solved=np.concatenate([[0], rig.spine, rig.legs.ravel()]))
-    secondary_motion(rig, world, motion.antennae, times, speed)
-    pose = Pose(world=world, contact=contact, fps=float(fps), frame_start=int(frames[0]))
-    return Walk(pose, path, gait, s_head, spine_arc, phase, targets, steps, clock, terrain)
+    _ride_rigidly(rig, world, solved=np.concatenate(solved_joints))
+    clock_values = np.interp(times, plan.sweep_times, plan.sweep_values) if len(plan.sweep_times) > 1 \
+        else np.zeros(len(times))
+    secondary_motion(rig, world, motion.antennae, times, clock_values, plan.followers)
+    return WalkSample(world, contact, s_head, spine_arc, phase, targets, overreach)
 
 
 def _pair_index(rig: Rig) -> np.ndarray:
@@ -151,16 +264,17 @@ def _pair_index(rig: Rig) -> np.ndarray:
     return np.arange(len(rig.legs)) // 2
 
 
-def _displace_spine(rig, motion, path, terrain, body: BodyOffset, lifts, times, s_head, plain_arc, bones):
+def _displace_spine(rig, plan: WalkPlan, lifts, times, s_head, plain_arc):
     """The spine moved off its path by undulation and lifts: ``(arc, world)``, or None if neither acts.
 
     The displaced curve is the path plus a lateral offset along the path's
     left and a vertical one; on a terrain it keeps its height above the
     ground under the offset point.
     """
+    path, terrain, body, bones = plan.path, plan.terrain, plan.body, plan.bones
     spine_x = body.spine_x
     amplitude = body.amplitude(times)
-    wave = body.wave is not None and amplitude.any()
+    wave = plan.undulating  # decided for the whole shot, so that every chunk takes the same branch
     if not wave and not lifts:
         return None
     phase = body.clock.at(times, body.clock.P)
@@ -284,18 +398,39 @@ def _warn_shortened_stride(rig: Rig, gait: Gait, speed: np.ndarray, frames: tupl
     )
 
 
+class OutOfReach:
+    """Out-of-reach frames of every leg gathered over chunks of a shot of ``n`` frames, warned about once."""
+
+    def __init__(self, rig: Rig, first_frame: int, n: int):
+        self.rig, self.first_frame = rig, first_frame
+        self.count = np.zeros(len(rig.legs), dtype=int)
+        self.first = np.full(len(rig.legs), n, dtype=int)
+        self.worst = np.zeros(len(rig.legs))
+
+    def add(self, offset: int, overreach: np.ndarray) -> None:
+        """Frames ``offset ..`` of the shot, ``overreach`` (F, L) metres."""
+        bad = overreach > 1e-6
+        self.count += bad.sum(axis=0)
+        first = np.where(bad.any(axis=0), offset + np.argmax(bad, axis=0), self.first)
+        self.first = np.minimum(self.first, first)
+        self.worst = np.maximum(self.worst, np.where(bad, overreach, 0.0).max(axis=0, initial=0.0))
+
+    def warn(self) -> None:
+        for leg in np.flatnonzero(self.count):
+            warnings.warn(
+                f"Leg {self.rig.names[self.rig.legs[leg, 0]]!r}: foot target out of reach in {self.count[leg]} "
+                f"frames (first frame {self.first[leg] + self.first_frame}, short by up to {self.worst[leg]:.3g} m); "
+                "lower gait.stride or raise creature.leg_length",
+                RigWarning,
+                stacklevel=3,
+            )
+
+
 def _warn_out_of_reach(rig: Rig, overreach: np.ndarray, first_frame: int) -> None:
-    """One warning per leg whose foot target is out of reach in some frame."""
-    for leg in np.flatnonzero(overreach.max(axis=0) > 1e-6):
-        bad = np.flatnonzero(overreach[:, leg] > 1e-6)
-        worst = overreach[bad, leg].max()
-        warnings.warn(
-            f"Leg {rig.names[rig.legs[leg, 0]]!r}: foot target out of reach in {len(bad)} frames "
-            f"(first frame {bad[0] + first_frame}, short by up to {worst:.3g} m); "
-            "lower gait.stride or raise creature.leg_length",
-            RigWarning,
-            stacklevel=3,
-        )
+    """One warning per leg whose foot target is out of reach in some frame of ``overreach`` (F, L)."""
+    reach = OutOfReach(rig, first_frame, len(overreach))
+    reach.add(0, overreach)
+    reach.warn()
 
 
 def _ride_rigidly(rig: Rig, world: np.ndarray, solved: np.ndarray) -> None:

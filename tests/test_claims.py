@@ -130,6 +130,7 @@ def test_two_runs_split_the_frames(tmp_path, single_run):
     _assert_same_frames(single_run, tmp_path / "shared")
 
 
+@pytest.mark.slow
 def test_a_killed_run_leaves_a_claim_that_is_taken_over(tmp_path, single_run):
     config = _config(tmp_path, "killed")
     out = tmp_path / "killed"

@@ -20,11 +20,11 @@ from render.export.camera import render_camera
 from render.export.gltf import write_gltf
 from render.export.usd import write_usd
 from render.geometry.exoskeleton import build_creature_mesh
-from rig.animate import animate
+from rig.animate import animate, animate_chunks
 from rig.atomic_files import write_text
 from rig.binding import build_rig
 from rig.gait_report import STEP_COLUMNS, leg_clearances, step_rows
-from rig.posecache import pose_cache_arrays, write_pose_cache
+from rig.posecache import pose_cache_arrays, write_pose_cache_chunks
 from rig.skeleton import Rig
 
 EXPORTERS = {
@@ -86,6 +86,12 @@ def main(argv=None) -> int:
             _write_json(out, rig_json(rig))
             print(f"wrote {out}: {rig.n_joints} joints, {len(rig.legs)} legs")
             return 0
+        if out.suffix.lower() == ".npz":  # posed and written a chunk of frames at a time
+            first, last = shot.render.frames
+            chunks = animate_chunks(rig, shot.creature, shot.motion, shot.render.fps, (first, last))
+            write_pose_cache_chunks(out, rig, chunks, last - first + 1, shot.render.fps, first)
+            print(f"wrote {out}: {last - first + 1} frames x {rig.n_joints} joints, {len(rig.legs)} legs")
+            return 0
         pose = animate(rig, shot.creature, shot.motion, shot.render.fps, shot.render.frames)
         writer = CREATURE_WRITERS.get(out.suffix.lower())
         if writer is not None:
@@ -95,14 +101,10 @@ def main(argv=None) -> int:
             print(f"wrote {out}: {pose.n_frames} frames x {rig.n_joints} joints, "
                   f"{mesh.n_triangles} triangles in {len(mesh.parts)} meshes, the render's camera")
             return 0
-        if out.suffix.lower() == ".csv":
-            rows = step_rows(pose_cache_arrays(rig, pose), leg_clearances(rig, shot.creature, pose.world))
-            write_text(out, gait_csv(rows))
-            print(f"wrote {out}: {len(rows)} steps of {len(rig.legs)} legs over {pose.n_frames} frames")
-            return 0
-    write_pose_cache(out, rig, pose)
-    print(f"wrote {out}: {pose.n_frames} frames x {rig.n_joints} joints, {len(rig.legs)} legs")
-    return 0
+        rows = step_rows(pose_cache_arrays(rig, pose), leg_clearances(rig, shot.creature, pose.world))  # .csv
+        write_text(out, gait_csv(rows))
+        print(f"wrote {out}: {len(rows)} steps of {len(rig.legs)} legs over {pose.n_frames} frames")
+        return 0
 
 
 def gait_csv(rows: list[list]) -> str:
