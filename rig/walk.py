@@ -26,7 +26,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass
-from typing import Iterator, Optional
+from typing import Optional
 
 import numpy as np
 
@@ -49,7 +49,7 @@ from .tube_sizes import tube_sizes
 from .wave import WaveClock
 
 __all__ = ["OutOfReach", "Walk", "WalkPlan", "WalkSample", "frame_times", "plan_walk", "walk", "walk_at",
-           "walk_chunks", "walk_gait"]
+           "walk_gait"]
 
 _UP = np.array([0.0, 1.0, 0.0])
 _VISIBLE_SWING = 3  # frames a swing needs to read as a step
@@ -131,21 +131,6 @@ def walk(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float, f
     pose = Pose(world=sample.world, contact=sample.contact, fps=float(fps), frame_start=int(frames[0]))
     return Walk(pose, plan.path, plan.gait, sample.s_head, sample.spine_arc, sample.phase, sample.targets,
                 plan.steps, plan.clock, plan.terrain)
-
-
-def walk_chunks(plan: WalkPlan, chunk: int) -> Iterator[Pose]:
-    """The plan's pose ``chunk`` frames at a time, in order; equal to :func:`walk`'s pose cut in pieces.
-
-    The out-of-reach warnings come once, after the last chunk.
-    """
-    first, last = plan.frames
-    reach = OutOfReach(plan.rig, first, last - first + 1)
-    for a in range(first, last + 1, chunk):
-        b = min(a + chunk - 1, last)
-        sample = walk_at(plan, frame_times(plan.fps, (a, b)))
-        reach.add(a - first, sample.overreach)
-        yield Pose(world=sample.world, contact=sample.contact, fps=float(plan.fps), frame_start=a)
-    reach.warn()
 
 
 def plan_walk(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float,

@@ -41,6 +41,7 @@ from pydantic import BaseModel
 from render.config.shot import CameraMode, Shot
 from render.frames.camera import CameraPath, turntable_camera
 from render.frames.projection import CameraView, project
+from render.frames.shot_poses import ShotPoses, frame_world
 from rig.animate import animate
 from rig.errors import RigWarning
 from rig.params import KeyParams, MotionParams
@@ -185,11 +186,11 @@ def foot_blur_px(shot: Shot, rig: Rig, pose: Pose, camera: CameraPath) -> np.nda
     rate = FOOT_RATE
     at = np.arange(rate * (F - 1) + 1) / rate  # 0-based frame index of each step
     if shot.camera.mode is CameraMode.TURNTABLE:
-        feet = np.broadcast_to(pose.positions[0, rig.feet], (len(at), len(rig.feet), 3))
+        feet = np.broadcast_to(frame_world(pose, 0)[rig.feet, :3, 3], (len(at), len(rig.feet), 3))
     else:  # in chunks of frames (memory), each starting where the last ended: feet are absolute in time
         base, step = rate * (pose.frame_start - 1) + 1, chunk_frames(rate, rig.n_joints) * rate
         feet = np.concatenate([
-            _subframe_pose(shot, rig, rate, lo, min(lo + step - 1, base + rate * (F - 1))).positions[:, rig.feet]
+            _subframe_world(shot, rig, pose, rate, lo, min(lo + step - 1, base + rate * (F - 1)))[:, rig.feet, :3, 3]
             for lo in range(base, base + rate * (F - 1) + 1, step)
         ])
     origins, targets = _cameras(shot, pose, camera, at[:, None] + pose.frame_start - pose.frames[0])
@@ -274,7 +275,8 @@ class MotionBlur:
     def world(self, i: int) -> np.ndarray:
         """The rig's pose at each time sample of frame index ``i`` (0-based), shape (T, J, 4, 4)."""
         if self.shot.camera.mode is CameraMode.TURNTABLE:  # the creature is held; only the camera moves
-            return np.broadcast_to(self.pose.world[i], (self.samples,) + self.pose.world.shape[1:])
+            world = frame_world(self.pose, i)
+            return np.broadcast_to(world, (self.samples,) + world.shape)
         c = int(i) // self.chunk
         if c not in self._cache:
             self._cache.clear()
@@ -300,15 +302,19 @@ class MotionBlur:
         if c == 0:
             # from the shot's first frame on, as the frame poses are (secondary motion runs from the start
             # of what is posed); the first frame's earlier samples are posed on their own
-            fine = _subframe_pose(shot, rig, rate, base, end).world
+            fine = _subframe_world(shot, rig, pose, rate, base, end)
             if early > 0:
-                fine = np.concatenate([_subframe_pose(shot, rig, rate, base - early, base - 1).world, fine])
+                fine = np.concatenate([_subframe_world(shot, rig, pose, rate, base - early, base - 1), fine])
         else:
-            fine = _subframe_pose(shot, rig, rate, base - early, end).world
+            fine = _subframe_world(shot, rig, pose, rate, base - early, end)
         n = last - first + 1
         index = rate * np.arange(n)[:, None] + (steps + early)[None, :]  # (n, T) into fine
-        deviation = _frame_deviation(fine[rate * np.arange(n) + early], pose.world[first:last + 1])
-        deviation = (deviation[0], deviation[1] + first, deviation[2])
+        if _exact_in_time(pose):  # sub-frame poses come from the frame poses' own plan
+            deviation = (0.0, first, 0)
+        else:
+            frames = np.stack([frame_world(pose, k) for k in range(first, last + 1)])
+            deviation = _frame_deviation(fine[rate * np.arange(n) + early], frames)
+            deviation = (deviation[0], deviation[1] + first, deviation[2])
         if deviation[0] > FRAME_TOLERANCE:
             metres, i, j = deviation
             warnings.warn(MotionBlurWarning(
@@ -317,6 +323,19 @@ class MotionBlur:
                 f"{rig.names[j]}); the blur follows the sub-frame motion"
             ), stacklevel=3)
         return fine[index], deviation
+
+
+def _exact_in_time(pose) -> bool:
+    return isinstance(pose, ShotPoses) and pose.animation is not None and pose.animation.exact_in_time
+
+
+def _subframe_world(shot: Shot, rig: Rig, pose, rate: int, lo: int, hi: int) -> np.ndarray:
+    """World transforms (N, J, 4, 4) at sub-frames ``lo..hi`` of the ``rate * fps`` grid: from the frame
+    poses' plan where it poses any time (then a sub-frame at a frame time is that frame's pose exactly),
+    else the rig re-animated at ``rate * fps``."""
+    if _exact_in_time(pose):
+        return pose.animation.at_times((np.arange(lo, hi + 1) - 1.0) / (shot.render.fps * rate))
+    return _subframe_pose(shot, rig, rate, lo, hi).world
 
 
 def _subframe_pose(shot: Shot, rig: Rig, rate: int, lo: int, hi: int) -> Pose:

@@ -27,6 +27,7 @@ from render.backend.scene import mesh_key
 from render.frames.denoise import Denoiser
 from render.frames.idpass import IdTables, render_id_pass
 from render.frames.motion_blur import MotionBlur, sample_seed
+from render.frames.shot_poses import frame_world
 from render.geometry.exoskeleton import CreatureMesh
 from render.geometry.skinning import pose_part, skin_matrices
 from rig.skeleton import Rig
@@ -98,7 +99,7 @@ def render_frame(renderer: Renderer, plan, frame: int, denoiser: Denoiser | None
     i = frame - plan.pose.frame_start
     tables = IdTables.from_rig(plan.rig) if tables is None else tables
     timings = {"pose": 0.0, "update": 0.0, "render": 0.0, "aov": 0.0, "id": 0.0, "denoise": 0.0}
-    timings["pose"] += pose_creature(renderer, plan.rig, plan.mesh, plan.pose.world[i])
+    timings["pose"] += pose_creature(renderer, plan.rig, plan.mesh, frame_world(plan.pose, i))
     renderer.set_camera(plan.camera.origins[i], plan.camera.targets[i])
     ids = render_id_pass(renderer, tables, frame)
     _add(timings, ids.timings)

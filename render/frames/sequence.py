@@ -42,11 +42,12 @@ from render.frames.motion_blur import MotionBlur, plan_motion_blur
 from render.frames.passes import render_frame
 from render.frames.progress import Progress
 from render.frames.projection import CameraView
+from render.frames.shot_poses import ShotPoses, frame_world, pose_chunks
 from render.geometry.exoskeleton import CreatureMesh, build_creature_mesh
-from rig.animate import animate
+from rig.animate import animate, plan_animation
 from rig.atomic_files import stale_temporaries
 from rig.binding import build_rig
-from rig.posecache import write_pose_cache
+from rig.posecache import write_pose_cache_chunks
 from rig.skeleton import Pose, Rig
 
 __all__ = [
@@ -120,11 +121,12 @@ class Plan:
     ----------
     shot : Shot
     rig : Rig
-    pose : Pose; one frame per frame number of the shot
+    pose : ShotPoses (or a Pose); one frame per frame number of the shot, posed on demand
     mesh : CreatureMesh; rest pose
     camera : CameraPath; one entry per frame of ``pose``
     blur : MotionBlur or None; the time samples of every frame (None: no motion blur);
         its poses come from the rig, so a plan given another ``pose`` should drop it
+    bounds : array, shape (2, 3), optional; corners of all joints over the shot (None: from ``pose``)
     """
 
     shot: Shot
@@ -133,6 +135,7 @@ class Plan:
     mesh: CreatureMesh
     camera: CameraPath
     blur: MotionBlur | None = None
+    bounds: np.ndarray | None = None
 
     @property
     def frames(self) -> np.ndarray:
@@ -194,23 +197,32 @@ def frame_path(shot: Shot, frame: int) -> Path:
     return Path(shot.output.dir) / f"{shot.output.name}.{frame:04d}.exr"
 
 
-def _pose_for(shot: Shot, rig: Rig) -> Pose:
-    """The walk over ``render.frames``, or for a turntable the held pose it orbits."""
+def _pose_for(shot: Shot, rig: Rig) -> ShotPoses:
+    """The walk over ``render.frames`` (planned, posed on demand), or for a turntable the held pose it orbits."""
     first, last = shot.render.frames
     fps = shot.render.fps
     if shot.camera.mode is not CameraMode.TURNTABLE:
-        return animate(rig, shot.creature, shot.motion, fps, (first, last))
-    n = last - first + 1
+        return ShotPoses(plan_animation(rig, shot.creature, shot.motion, fps, (first, last)), (first, last), fps)
     if shot.camera.pose_frame is None:
-        return Pose.rest(rig, n, fps=fps, frame_start=first)
+        return ShotPoses(None, (first, last), fps, held=Pose.rest(rig, 1, fps=fps, frame_start=first))
     held = animate(rig, shot.creature, shot.motion, fps, (shot.camera.pose_frame, shot.camera.pose_frame))
-    world = np.broadcast_to(held.world[:1], (n,) + held.world.shape[1:]).copy()
-    contact = np.broadcast_to(held.contact[:1], (n,) + held.contact.shape[1:]).copy()
-    return Pose(world=world, contact=contact, fps=fps, frame_start=first)
+    return ShotPoses(None, (first, last), fps, held=held)
+
+
+def _pose_summary(rig: Rig, pose: Pose | ShotPoses) -> tuple[np.ndarray, np.ndarray]:
+    """What the camera and the scene need of the whole shot, a chunk at a time: per frame the spine
+    joints, then the corners of all joints (F, S + 2, 3), and the first frame's joints (J, 3)."""
+    parts = []
+    for chunk in pose_chunks(pose):
+        points = chunk.world[..., :3, 3]
+        parts.append(np.concatenate([points[:, rig.spine], points.min(1, keepdims=True),
+                                     points.max(1, keepdims=True)], axis=1))
+    return np.concatenate(parts), frame_world(pose, 0)[:, :3, 3]
 
 
 def plan_shot(shot: Shot) -> Plan:
-    """Build rig, pose, rest mesh and camera path of ``shot``.
+    """Build rig, pose plan, rest mesh and camera path of ``shot``; the shot's pose is posed in chunks,
+    never held whole.
 
     Raises
     ------
@@ -221,16 +233,20 @@ def plan_shot(shot: Shot) -> Plan:
     pose = _pose_for(shot, rig)
     mesh = build_creature_mesh(rig, shot.creature, detail=shot.render.detail)
     width, height = shot.render.resolution
-    camera = camera_path(
-        shot.camera, pose.positions, rig.spine, pose.frames, pose.fps, rig.body_length, width / height
-    )
+    summary, first = _pose_summary(rig, pose)
+    # the summary's spine joints stand first, in order: body centres, bounds and the orbit's subject are exact
+    camera = camera_path(shot.camera, summary, np.arange(len(rig.spine)), pose.frames, pose.fps, rig.body_length,
+                         width / height, subject=first if shot.camera.mode is CameraMode.TURNTABLE else None)
     blur = plan_motion_blur(shot, rig, pose, camera)
-    return Plan(shot=shot, rig=rig, pose=pose, mesh=mesh, camera=camera, blur=blur)
+    bounds = np.stack([summary.reshape(-1, 3).min(0), summary.reshape(-1, 3).max(0)])
+    return Plan(shot=shot, rig=rig, pose=pose, mesh=mesh, camera=camera, blur=blur, bounds=bounds)
 
 
 def _walk_bounds(plan: Plan) -> np.ndarray:
     """Corners of all joints over the shot, shape (2, 3)."""
-    points = plan.pose.positions.reshape(-1, 3)
+    if plan.bounds is not None:
+        return plan.bounds
+    points = _pose_summary(plan.rig, plan.pose)[0].reshape(-1, 3)
     return np.stack([points.min(0), points.max(0)])
 
 
@@ -388,7 +404,8 @@ def finish_sequence(plan: Plan, report: SequenceReport) -> bool:
         cache = out_dir / f"{shot.output.name}.pose.npz"
         if shot.output.pose_cache and shot.camera.mode is not CameraMode.TURNTABLE \
                 and not is_up_to_date(cache, report.paths):
-            write_pose_cache(cache, plan.rig, plan.pose)
+            write_pose_cache_chunks(cache, plan.rig, pose_chunks(plan.pose), len(plan.frames), plan.pose.fps,
+                                    int(plan.frames[0]))
     finally:
         mine.release()
     return True
