@@ -190,7 +190,7 @@ def foot_blur_px(shot: Shot, rig: Rig, pose: Pose, camera: CameraPath) -> np.nda
     else:  # in chunks of frames (memory), each starting where the last ended: feet are absolute in time
         base, step = rate * (pose.frame_start - 1) + 1, chunk_frames(rate, rig.n_joints) * rate
         feet = np.concatenate([
-            _subframe_world(shot, rig, pose, rate, lo, min(lo + step - 1, base + rate * (F - 1)))[:, rig.feet, :3, 3]
+            _subframe_world(shot, rig, pose, rate, lo, min(lo + step - 1, base + rate * (F - 1)))[:, rig.feet][..., :3, 3]
             for lo in range(base, base + rate * (F - 1) + 1, step)
         ])
     origins, targets = _cameras(shot, pose, camera, at[:, None] + pose.frame_start - pose.frames[0])
