@@ -25,7 +25,8 @@ import socket
 from pathlib import Path
 from typing import Iterator
 
-__all__ = ["atomic_path", "write_bytes", "write_text", "stale_temporaries", "is_temporary", "host_id"]
+__all__ = ["atomic_path", "write_bytes", "write_text", "stale_temporaries", "is_temporary", "host_id",
+           "process_alive"]
 
 _MARK = ".tmp-"
 _TEMP_NAME = re.compile(r"^\.(?P<final>.+)\.tmp-(?P<host>[0-9a-f]{8})-(?P<pid>\d+)-[0-9a-f]+(?P<suffix>(\.[^.]+)?)$")
@@ -128,7 +129,8 @@ def is_temporary(path: str | os.PathLike) -> bool:
     return _TEMP_NAME.match(Path(path).name) is not None
 
 
-def _process_alive(pid: int) -> bool:
+def process_alive(pid: int) -> bool:
+    """Whether process ``pid`` of this machine is running (someone else's counts)."""
     if pid == os.getpid():
         return True
     try:
@@ -162,6 +164,6 @@ def stale_temporaries(folder: str | os.PathLike, final_glob: str = "*") -> list[
     stale = []
     for entry in folder.glob(f".{final_glob}{_MARK}*"):
         match = _TEMP_NAME.match(entry.name)
-        if match and match["host"] == me and not _process_alive(int(match["pid"])):
+        if match and match["host"] == me and not process_alive(int(match["pid"])):
             stale.append(entry)
     return sorted(stale)

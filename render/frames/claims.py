@@ -26,6 +26,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from rig.atomic_files import process_alive
+
 __all__ = ["FOREIGN_CLAIM_S", "Claim", "claim", "claim_path", "read_claim", "is_stale"]
 
 FOREIGN_CLAIM_S = 24 * 3600.0
@@ -51,16 +53,6 @@ def _process_start(pid: int) -> float | None:
     except (OSError, ValueError, IndexError, StopIteration):
         return None
     return boot + ticks / os.sysconf("SC_CLK_TCK")
-
-
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # someone else's process: alive
-        return True
-    return True
 
 
 @dataclass(frozen=True)
@@ -107,7 +99,7 @@ def is_stale(held: Claim, now: float | None = None, foreign_after: float = FOREI
     now = time.time() if now is None else now
     if held.host != socket.gethostname():
         return now - held.started > foreign_after
-    if held.pid <= 0 or not _pid_alive(held.pid):
+    if held.pid <= 0 or not process_alive(held.pid):
         return True
     started = _process_start(held.pid)
     # a live pid that started after the claim (with a second's slack for clock ticks) is a reused pid
