@@ -68,15 +68,15 @@ def main() -> None:
                                                       "--no-preview"],
     }
     for name, command in tools.items():
-        peaks = []
-        for frames in args.frames:
+        peaks = {}
+        for frames in sorted(args.frames):
             with tempfile.TemporaryDirectory() as tmp:
                 tmp = Path(tmp)
                 mb, seconds = _peak(command(_config(tmp, frames), tmp))
-            peaks.append(mb)
+            peaks[frames] = mb
             print(f"{name:26s} {frames:6d} frames: peak {mb:7.1f} MB ({seconds:.1f} s)", flush=True)
-        print(f"{name:26s} growth {args.frames[0]} -> {args.frames[-1]} frames: {peaks[-1] / peaks[0]:.2f}x "
-              "(target < 1.5x)", flush=True)
+        low, high = min(peaks), max(peaks)
+        print(f"{name:26s} growth {low} -> {high} frames: {peaks[high] / peaks[low]:.2f}x (target < 1.5x)", flush=True)
 
 
 if __name__ == "__main__":

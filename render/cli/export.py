@@ -13,12 +13,13 @@ import json
 import sys
 from pathlib import Path
 
-from render.cli.common import UsageError, add_common_args, cli_main, one_line_warnings
+from render.cli.common import EXIT_BAD_INPUT, EXIT_IO_ERROR, UsageError, add_common_args, cli_main, one_line_warnings
 from render.config.loader import load_shot, rig_errors_in
 from render.config.scenes import DEFAULT_SCENE
 from render.export.camera import render_camera
 from render.export.gltf import write_gltf
 from render.export.usd import write_usd
+from render.frames import preflight
 from render.geometry.exoskeleton import build_creature_mesh
 from rig.animate import animate, animate_chunks
 from rig.atomic_files import write_text
@@ -88,6 +89,10 @@ def main(argv=None) -> int:
             return 0
         if out.suffix.lower() == ".npz":  # posed and written a chunk of frames at a time
             first, last = shot.render.frames
+            refused = _pose_cache_refusal(out, rig, last - first + 1)
+            if refused is not None:
+                print(f"error: {refused[1]}", file=sys.stderr)
+                return EXIT_IO_ERROR if refused[0] == "disk" else EXIT_BAD_INPUT
             chunks = animate_chunks(rig, shot.creature, shot.motion, shot.render.fps, (first, last))
             write_pose_cache_chunks(out, rig, chunks, last - first + 1, shot.render.fps, first)
             print(f"wrote {out}: {last - first + 1} frames x {rig.n_joints} joints, {len(rig.legs)} legs")
@@ -105,6 +110,18 @@ def main(argv=None) -> int:
         write_text(out, gait_csv(rows))
         print(f"wrote {out}: {len(rows)} steps of {len(rig.legs)} legs over {pose.n_frames} frames")
         return 0
+
+
+def _pose_cache_refusal(out: Path, rig: Rig, n_frames: int) -> tuple[str, str] | None:
+    """``(kind, message)`` when the pose cache of ``n_frames`` will not fit memory or disk (:mod:`render.frames.preflight`)."""
+    what = f"render.frames ({n_frames} frames of {rig.n_joints} joints)"
+    memory = preflight.memory_need(n_frames, rig.n_joints, (0, 0), 0, 0.0, 0)
+    message = preflight.refusal(what, memory, preflight.available_memory(), "this machine's available memory")
+    if message:
+        return "memory", message
+    disk = preflight.disk_need(0, 0, n_frames, rig.n_joints, True)
+    message = preflight.refusal(what, disk, preflight.free_disk(out.parent), f"the disk of {str(out.parent)!r}")
+    return ("disk", message) if message else None
 
 
 def gait_csv(rows: list[list]) -> str:

@@ -20,6 +20,12 @@ on a running Dask cluster (:mod:`render.farm.dask_pool`), ``--chunk`` frames per
 task. ``--farm openjd -o job.yaml`` renders nothing and writes an Open Job
 Description job template instead (:mod:`render.farm.openjd`); its last step
 runs ``--encode-only``, which writes the preview from the finished frames.
+
+Before rendering, a shot whose estimated memory or disk need exceeds what
+this machine has is refused with the estimate (:mod:`render.frames.preflight`;
+exit 2 for memory, 74 for disk). Runs that share ``output.dir`` split its
+frames (:mod:`render.frames.claims`); the one that finishes the last frame
+writes the preview.
 """
 
 from __future__ import annotations
@@ -29,11 +35,12 @@ import sys
 from pathlib import Path
 
 from render.backend.variant import VARIANTS, BackendError
-from render.cli.common import UsageError, add_common_args, cli_main, one_line_warnings
+from render.cli.common import EXIT_BAD_INPUT, EXIT_IO_ERROR, UsageError, add_common_args, cli_main, one_line_warnings
 from render.config.loader import load_shot, rig_errors_in
 from render.config.scenes import DEFAULT_SCENE
 from render.config.shot import CameraMode, Shot
 from render.farm.openjd import MAX_CHUNK, job_template, path_default, write_job_template
+from render.frames.preflight import check_render
 from render.frames.ranges import parse_frames
 from render.frames.render_shot import write_preview, write_preview_once
 from render.frames.sequence import frame_path, frames_done, plan_shot, render_sequence
@@ -184,6 +191,10 @@ def _run(argv, turntable: bool) -> int:
         plan = plan_shot(shot)
     if args.farm:
         return _write_job(args, prog, shot, every)
+    refused = check_render(plan, list(every))
+    if refused is not None:  # before anything is rendered or written
+        print(f"error: {refused[1]}", file=sys.stderr)
+        return EXIT_IO_ERROR if refused[0] == "disk" else EXIT_BAD_INPUT
     try:
         report = _render(args, plan, frames)
     except BackendError as err:
