@@ -18,6 +18,7 @@ from render.config.loader import load_shot
 from render.config.scenes import SCENES_DIR
 from rig.animate import animate, animate_chunks
 from rig.binding import build_rig
+from rig.errors import RigWarning
 from rig.posecache import pose_cache_arrays, write_pose_cache_chunks
 from rig.walk import frame_times, plan_walk, walk_at
 
@@ -84,3 +85,23 @@ def test_chunks_that_do_not_add_up_leave_no_file(tmp_path):
     with pytest.raises(ValueError, match="6 frames, expected 8"):
         write_pose_cache_chunks(tmp_path / "p.npz", rig, chunks, 8, shot.render.fps, 1)
     assert not list(tmp_path.iterdir())
+
+
+pytest.importorskip("mitsuba")
+
+
+def test_motion_blur_samples_at_frame_times_are_the_frame_poses():
+    """centipede_run (springs, undulation): a motion-blur time sample at the frame time is the frame's pose
+    (re-animating the rig at the sub-frame rate used to miss it by 5.7 mm)."""
+    from render.frames.sequence import plan_shot
+    from render.frames.shot_poses import frame_world
+
+    shot, _ = _scene("centipede_run")
+    render = shot.render.model_copy(update={"frames": (1, 12), "time_samples": 3, "shutter": 0.5,
+                                            "resolution": (32, 18)})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)  # no MotionBlurWarning: the sub-frames meet the frames
+        warnings.filterwarnings("ignore", category=RigWarning)
+        plan = plan_shot(shot.model_copy(update={"render": render}))
+        for i in (0, 5, 11):
+            np.testing.assert_allclose(plan.blur.world(i)[1], frame_world(plan.pose, i), rtol=0, atol=1e-9)

@@ -457,7 +457,7 @@ def render_sequence(
     BackendError
         If the variant cannot run here.
     """
-    start = time.perf_counter()
+    start, began_ns = time.perf_counter(), time.time_ns()
     shot = plan.shot
     report, todo = start_sequence(plan, frames, force)
     report.variant = choose_variant(variant or shot.render.variant)
@@ -483,7 +483,8 @@ def render_sequence(
         try:
             if stale is not None:
                 report.taken_over.append(frame)
-            if not force and _is_done(path, shot, digest):  # finished by another run since start_sequence
+            # finished by another run since start_sequence (with force: re-rendered by a run since this one began)
+            if _is_done(path, shot, digest) and (not force or path.stat().st_mtime_ns >= began_ns):
                 report.skipped.append(frame)
                 continue
             images = render_frame(renderer, plan, frame, denoiser, tables)
