@@ -11,14 +11,15 @@ with ``ceil(spp / T)`` samples per pixel. The times lie on a grid of ``K``
 sub-frames per frame (:func:`subframe_rate`: ``K = 2 d T``, ``d`` the
 denominator of ``s`` as a fraction of at most 8, so 0.5, 0.25 or 1/3 are
 exact; other shutters are rounded to that grid), and the rig poses the
-creature there with its own API: :func:`rig.animate.animate` at ``K * fps``
-(keys given by ``frame`` are turned into times first, :func:`time_keyed`),
-so that frame ``f`` is sub-frame ``K (f - 1) + 1``. Poses are made on demand,
-a chunk of frames at a time within :data:`POSE_BUDGET` (:class:`MotionBlur`);
-a shot that fits one chunk is posed from its first frame, as its frame poses
-are, and :meth:`MotionBlur.deviation` cross-checks that the sub-frame pose at
-each frame time is the frame's own pose (a difference is warned about with
-the joint at fault). The pose cache keeps one pose per frame. The camera
+creature there. A walk is posed from the frame poses' own plan
+(:class:`render.frames.shot_poses.ShotPoses`, :meth:`rig.animate.Animation.at_times`),
+so a sample at a frame time is that frame's pose exactly; a master rig is
+re-animated at ``K * fps`` (keys given by ``frame`` are turned into times
+first, :func:`time_keyed`), so that frame ``f`` is sub-frame ``K (f - 1) + 1``,
+and :meth:`MotionBlur.deviation` cross-checks it against the frame poses (a
+difference is warned about with the joint at fault). Poses are made on
+demand, a chunk of frames at a time within :data:`POSE_BUDGET`
+(:class:`MotionBlur`). The pose cache keeps one pose per frame. The camera
 moves with the shutter too: turntables on their orbit, other modes linearly
 between their frame positions.
 
@@ -230,11 +231,13 @@ class MotionBlur:
     Sub-frame poses are made a chunk of :func:`chunk_frames` frames at a
     time (chunk ``c`` holds frame indices ``c * chunk`` to ``(c + 1) * chunk - 1``,
     the same in every process, so every process renders the same pixels) and
-    the last chunk is kept. A shot that fits in one chunk is posed from its
-    first frame's time, as its frame poses are, so a sample at a frame time
-    is that frame's pose exactly; a later chunk starts at its own first
-    sample, and a rig whose secondary motion depends on where posing starts
-    (antenna sweep, spring) can differ there (:attr:`deviation`, warned about).
+    the last chunk is kept. A walk's samples come from the plan of its frame
+    poses, so a sample at a frame time is that frame's pose exactly. A master
+    rig is re-animated per chunk: a shot that fits in one chunk is posed from
+    its first frame's time, as its frame poses are; a later chunk starts at its
+    own first sample, and a rig whose secondary motion depends on where
+    posing starts (antenna sweep, spring) can differ there (:attr:`deviation`,
+    warned about).
 
     Attributes
     ----------
