@@ -105,3 +105,18 @@ def test_motion_blur_samples_at_frame_times_are_the_frame_poses():
         plan = plan_shot(shot.model_copy(update={"render": render}))
         for i in (0, 5, 11):
             np.testing.assert_allclose(plan.blur.world(i)[1], frame_world(plan.pose, i), rtol=0, atol=1e-9)
+
+
+def test_foot_blur_in_chunks_equals_foot_blur_at_once(tmp_path, monkeypatch):
+    from render.frames import motion_blur
+    from render.frames.sequence import plan_shot
+    from tiny_shots import tiny_shot
+
+    shot = tiny_shot(tmp_path, {"resolution": [96, 54], "spp": 4, "frames": [1, 9], "shutter": 0.5,
+                                "time_samples": 2})
+    plan = plan_shot(shot)
+    whole = motion_blur.foot_blur_px(shot, plan.rig, plan.pose, plan.camera)
+    monkeypatch.setattr(motion_blur, "chunk_frames", lambda rate, n_joints, budget=0: 2)
+    chunked = motion_blur.foot_blur_px(shot, plan.rig, plan.pose, plan.camera)
+    assert whole.max() > 0.1  # the feet do move on screen
+    np.testing.assert_allclose(chunked, whole, rtol=1e-9, atol=1e-9)

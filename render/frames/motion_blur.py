@@ -155,26 +155,14 @@ FOOT_RATE = 8
 """Sub-frames per frame at which :func:`foot_blur_px` follows the feet (a swing can be shorter than a frame)."""
 
 
-def _window_travel(screen: np.ndarray, rate: int, shutter: float, n_frames: int) -> np.ndarray:
-    """Largest screen path length of any point in the shutter window around each frame.
-
-    ``screen`` is (N, L, 2) on a grid of ``rate`` steps per frame, frame ``i``
-    at step ``i * rate``; returns (F,) pixels.
-    """
-    steps = np.linalg.norm(np.diff(screen, axis=0), axis=-1)  # (N - 1, L)
-    travelled = np.concatenate([np.zeros((1, steps.shape[1])), np.cumsum(steps, axis=0)])  # (N, L)
-    width = max(1, int(round(shutter * rate)))
-    start = np.clip(rate * np.arange(n_frames) - width // 2, 0, max(len(screen) - 1 - width, 0))
-    end = np.minimum(start + width, len(screen) - 1)
-    return (travelled[end] - travelled[start]).max(axis=1)
-
-
 def foot_blur_px(shot: Shot, rig: Rig, pose: Pose, camera: CameraPath) -> np.ndarray:
     """Screen travel of the fastest foot tip while the shutter is open, per frame.
 
     The feet are followed at :data:`FOOT_RATE` sub-frames per frame (the rig
     posed there, each step seen by the camera at its time), and the travel is
-    the length of each foot's screen path within the open shutter.
+    the length of each foot's screen path within the open shutter. Worked out
+    a chunk of frames at a time (with the sub-frames their windows reach), so
+    memory does not grow with the shot.
 
     Returns
     -------
@@ -185,21 +173,35 @@ def foot_blur_px(shot: Shot, rig: Rig, pose: Pose, camera: CameraPath) -> np.nda
     if len(rig.feet) == 0:
         return np.zeros(F)
     rate = FOOT_RATE
-    at = np.arange(rate * (F - 1) + 1) / rate  # 0-based frame index of each step
+    n = rate * (F - 1) + 1  # sub-frame steps; frame index i at step i * rate
+    width = max(1, int(round(shot.render.shutter * rate)))
+    start = np.clip(rate * np.arange(F) - width // 2, 0, max(n - 1 - width, 0))
+    end = np.minimum(start + width, n - 1)
+    out = np.empty(F)
+    per = chunk_frames(rate, rig.n_joints)
+    for a in range(0, F, per):
+        b = min(a + per, F)
+        lo, hi = int(start[a:b].min()), int(end[a:b].max())
+        screen = _feet_on_screen(shot, rig, pose, camera, lo, hi)  # (hi - lo + 1, L, 2)
+        steps = np.linalg.norm(np.diff(screen, axis=0), axis=-1)
+        travelled = np.concatenate([np.zeros((1, steps.shape[1])), np.cumsum(steps, axis=0)])
+        out[a:b] = (travelled[end[a:b] - lo] - travelled[start[a:b] - lo]).max(axis=1)
+    return out
+
+
+def _feet_on_screen(shot: Shot, rig: Rig, pose: Pose, camera: CameraPath, lo: int, hi: int) -> np.ndarray:
+    """Pixel positions (N, L, 2) of the foot tips at sub-frame steps ``lo..hi`` of :data:`FOOT_RATE` per frame."""
+    rate = FOOT_RATE
+    steps = np.arange(lo, hi + 1)
     if shot.camera.mode is CameraMode.TURNTABLE:
-        feet = np.broadcast_to(frame_world(pose, 0)[rig.feet, :3, 3], (len(at), len(rig.feet), 3))
-    else:  # in chunks of frames (memory), each starting where the last ended: feet are absolute in time
-        base, step = rate * (pose.frame_start - 1) + 1, chunk_frames(rate, rig.n_joints) * rate
-        feet = np.concatenate([
-            _subframe_world(shot, rig, pose, rate, lo, min(lo + step - 1, base + rate * (F - 1)))[:, rig.feet][..., :3, 3]
-            for lo in range(base, base + rate * (F - 1) + 1, step)
-        ])
-    origins, targets = _cameras(shot, pose, camera, at[:, None] + pose.frame_start - pose.frames[0])
-    width, height = shot.render.resolution
-    screen = np.stack([
-        project(feet[k], CameraView(origins[k, 0], targets[k, 0], shot.camera.fov, (width, height))) for k in range(len(at))
-    ])  # (N, L, 2)
-    return _window_travel(screen, rate, shot.render.shutter, F)
+        feet = np.broadcast_to(frame_world(pose, 0)[rig.feet, :3, 3], (len(steps), len(rig.feet), 3))
+    else:
+        base = rate * (pose.frame_start - 1) + 1  # sub-frame number of step 0
+        feet = _subframe_world(shot, rig, pose, rate, base + lo, base + hi)[:, rig.feet][..., :3, 3]
+    origins, targets = _cameras(shot, pose, camera, (steps / rate)[:, None] + pose.frame_start - pose.frames[0])
+    size = tuple(shot.render.resolution)
+    return np.stack([project(feet[k], CameraView(origins[k, 0], targets[k, 0], shot.camera.fov, size))
+                     for k in range(len(steps))])
 
 
 def auto_time_samples(blur_px: np.ndarray, spp: int) -> int:
