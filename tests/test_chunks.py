@@ -120,3 +120,21 @@ def test_foot_blur_in_chunks_equals_foot_blur_at_once(tmp_path, monkeypatch):
     chunked = motion_blur.foot_blur_px(shot, plan.rig, plan.pose, plan.camera)
     assert whole.max() > 0.1  # the feet do move on screen
     np.testing.assert_allclose(chunked, whole, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("mode", ["track", "fixed"])
+def test_the_camera_from_chunks_is_the_camera_from_the_whole_pose(tmp_path, mode):
+    from render.frames.camera import camera_path
+    from render.frames.sequence import _walk_bounds, plan_shot
+    from tiny_shots import tiny_shot
+
+    shot = tiny_shot(tmp_path, {"resolution": [64, 36], "frames": [1, 40], "shutter": 0},
+                     sections={"camera": {"mode": mode}})
+    plan = plan_shot(shot)
+    positions = plan.pose.positions  # the whole shot at once, as the camera was made before
+    whole = camera_path(shot.camera, positions, plan.rig.spine, plan.pose.frames, plan.pose.fps,
+                        plan.rig.body_length, 64 / 36)
+    np.testing.assert_array_equal(plan.camera.origins, whole.origins)
+    np.testing.assert_array_equal(plan.camera.targets, whole.targets)
+    points = positions.reshape(-1, 3)
+    np.testing.assert_array_equal(_walk_bounds(plan), np.stack([points.min(0), points.max(0)]))

@@ -210,13 +210,12 @@ def _pose_for(shot: Shot, rig: Rig) -> ShotPoses:
 
 
 def _pose_summary(rig: Rig, pose: Pose | ShotPoses) -> tuple[np.ndarray, np.ndarray]:
-    """What the camera and the scene need of the whole shot, a chunk at a time: per frame the spine
-    joints, then the corners of all joints (F, S + 2, 3), and the first frame's joints (J, 3)."""
+    """What the camera and the scene need of the whole shot, a chunk at a time: per frame the body
+    centre (mean of the spine joints) and the corners of all joints (F, 3, 3), and the first frame's joints (J, 3)."""
     parts = []
     for chunk in pose_chunks(pose):
         points = chunk.world[..., :3, 3]
-        parts.append(np.concatenate([points[:, rig.spine], points.min(1, keepdims=True),
-                                     points.max(1, keepdims=True)], axis=1))
+        parts.append(np.stack([points[:, rig.spine].mean(axis=1), points.min(1), points.max(1)], axis=1))
     return np.concatenate(parts), frame_world(pose, 0)[:, :3, 3]
 
 
@@ -234,8 +233,8 @@ def plan_shot(shot: Shot) -> Plan:
     mesh = build_creature_mesh(rig, shot.creature, detail=shot.render.detail)
     width, height = shot.render.resolution
     summary, first = _pose_summary(rig, pose)
-    # the summary's spine joints stand first, in order: body centres, bounds and the orbit's subject are exact
-    camera = camera_path(shot.camera, summary, np.arange(len(rig.spine)), pose.frames, pose.fps, rig.body_length,
+    # the summary's first point is the body centre: centres, bounds and the orbit's subject are those of all joints
+    camera = camera_path(shot.camera, summary, np.array([0]), pose.frames, pose.fps, rig.body_length,
                          width / height, subject=first if shot.camera.mode is CameraMode.TURNTABLE else None)
     blur = plan_motion_blur(shot, rig, pose, camera)
     bounds = np.stack([summary.reshape(-1, 3).min(0), summary.reshape(-1, 3).max(0)])
