@@ -1,4 +1,4 @@
-"""The whole shot: ``creature``, ``motion``, ``camera``, ``render``, ``output``.
+"""The whole shot: ``creature``, ``motion``, ``camera``, ``render``, ``output`` (and ``reference``).
 
 ``creature`` and ``motion`` are defined in ``rig.params`` (the rig is built
 from them without any knowledge of files); the sections only the renderer
@@ -13,6 +13,7 @@ from typing import Annotated, Literal, Optional
 
 from pydantic import Field, model_validator
 
+from render.config.reference import ReferenceParams
 from rig.params import CreatureParams, MotionParams, Strict
 
 __all__ = [
@@ -62,7 +63,9 @@ transform (rolls highlights off). ``None`` means ``standard``."""
 class CameraParams(Strict):
     """Perspective camera. Distances left out are derived from the body length.
 
-    ``track`` follows the smoothed body centre at ``offset``; ``fixed`` stands
+    ``track`` follows the smoothed body centre at ``offset`` (left out: from
+    above and to the creature's left, at ``distance``, by default the distance
+    that keeps every joint of the walk in frame); ``fixed`` stands
     at ``position`` looking at ``look_at`` (both auto-framed on the whole walk
     when left out); ``turntable`` orbits the creature once in ``orbit_frames``,
     posed at ``pose_frame`` (the rest pose when left out), ``elevation`` degrees
@@ -181,3 +184,4 @@ class Shot(Strict):
     camera: CameraParams = CameraParams()
     render: RenderParams = RenderParams()
     output: OutputParams = OutputParams()
+    reference: Optional[ReferenceParams] = None  # footage to review against (render.config.reference)

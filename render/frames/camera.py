@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.signal import savgol_filter
 
 from render.config.shot import CameraMode, CameraParams
 
@@ -23,6 +24,7 @@ __all__ = [
     "framing_distance",
     "smooth",
     "track_camera",
+    "track_distance",
     "turntable_camera",
 ]
 
@@ -94,29 +96,30 @@ def body_centres(positions: np.ndarray, spine: np.ndarray) -> np.ndarray:
 
 
 def smooth(values: np.ndarray, sigma: float) -> np.ndarray:
-    """Centred Gaussian moving average along axis 0, edges held.
+    """Local quadratic (Savitzky-Golay) smoothing along axis 0, over +-3 ``sigma`` frames.
+
+    A quadratic fit rather than a moving average: a camera tracking a creature
+    that speeds up, slows down or reaches the first and last frames does not
+    lag behind it (an average trails accelerating motion by about
+    ``a sigma^2 / 2``, and held edges trail steady motion), while the wobble of
+    undulation and steps, many times faster, is removed.
 
     Parameters
     ----------
     values : array, shape (F, D)
-    sigma : float; standard deviation in frames, 0 returns a copy
+    sigma : float; smoothing scale in frames, 0 returns a copy
 
     Returns
     -------
     array, shape (F, D)
-        A constant or linear signal is returned unchanged away from the edges;
-        a constant one everywhere.
+        Constant, linear and quadratic signals are returned unchanged, up to the ends.
     """
     values = np.asarray(values, dtype=float)
-    if sigma <= 0 or len(values) < 2:
+    half = int(math.ceil(3 * sigma))
+    window = min(2 * half + 1, len(values) - (1 - len(values) % 2))  # odd, at most F
+    if sigma <= 0 or window < 5:
         return values.copy()
-    radius = int(math.ceil(3 * sigma))
-    taps = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
-    taps /= taps.sum()
-    padded = np.concatenate([np.repeat(values[:1], radius, 0), values, np.repeat(values[-1:], radius, 0)])
-    return np.stack(
-        [np.convolve(padded[:, d], taps, mode="valid") for d in range(values.shape[1])], axis=1
-    )
+    return savgol_filter(values, window, polyorder=2, axis=0, mode="interp")
 
 
 def bounding_sphere(points: np.ndarray, iterations: int = 64) -> tuple[np.ndarray, float]:
@@ -175,6 +178,43 @@ def track_camera(centres: np.ndarray, offset: np.ndarray, sigma: float) -> Camer
     """
     targets = smooth(centres, sigma)
     return CameraPath(targets + np.asarray(offset, dtype=float), targets)
+
+
+def track_distance(
+    positions: np.ndarray, targets: np.ndarray, direction: np.ndarray, fov_x: float, aspect: float,
+    margin: float = _MARGIN,
+) -> float:
+    """The nearest distance along ``direction`` from which every point stays in frame.
+
+    The camera looks from ``target + d * direction`` at ``target`` (up +Y), so
+    its axes are the same on every frame and a point's image coordinates are
+    linear in ``d``: the bound is closed-form, exact for the points given.
+
+    Parameters
+    ----------
+    positions : array, shape (F, N, 3); points to keep in frame (joints, or a
+        per-frame summary of them such as the spine and the bounding-box corners)
+    targets : array, shape (F, 3); the camera's target per frame
+    direction : array, shape (3,); unit vector from target to eye, not vertical
+    fov_x : float; horizontal field of view, degrees
+    aspect : float; width / height
+    margin : float; the farthest point reaches ``1 / margin`` of the half-frame
+
+    Returns
+    -------
+    float
+        Metres from the target.
+    """
+    forward = -np.asarray(direction, dtype=float)
+    right = np.cross(forward, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    tan_x = math.tan(math.radians(fov_x) / 2) / margin
+    tan_y = tan_x / aspect
+    rel = np.asarray(positions, dtype=float) - np.asarray(targets, dtype=float)[:, None]
+    # in frame when |rel.right| <= (d + rel.forward) tan_x, and the same with up, tan_y
+    need = np.maximum(np.abs(rel @ right) / tan_x, np.abs(rel @ up) / tan_y) - rel @ forward
+    return float(need.max())
 
 
 def fixed_camera(n_frames: int, position: np.ndarray, look_at: np.ndarray) -> CameraPath:
@@ -250,7 +290,8 @@ def camera_path(
             offset = np.asarray(camera.offset, dtype=float)
         else:
             direction = TRACK_DIRECTION / np.linalg.norm(TRACK_DIRECTION)
-            offset = direction * framing_distance(0.3 * body_length, camera.fov, aspect)
+            targets = smooth(centres, camera.smoothing * fps)
+            offset = direction * (camera.distance or track_distance(positions, targets, direction, camera.fov, aspect))
         return track_camera(centres, offset, camera.smoothing * fps)
     if camera.mode is CameraMode.FIXED:
         lo, hi = positions.reshape(-1, 3).min(0), positions.reshape(-1, 3).max(0)
