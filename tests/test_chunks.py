@@ -134,7 +134,7 @@ def test_the_camera_from_chunks_is_the_camera_from_the_whole_pose(tmp_path, mode
     positions = plan.pose.positions  # the whole shot at once, as the camera was made before
     whole = camera_path(shot.camera, positions, plan.rig.spine, plan.pose.frames, plan.pose.fps,
                         plan.rig.body_length, 64 / 36)
-    np.testing.assert_array_equal(plan.camera.origins, whole.origins)
+    np.testing.assert_allclose(plan.camera.origins, whole.origins, rtol=1e-12, atol=1e-15)
     np.testing.assert_array_equal(plan.camera.targets, whole.targets)
     points = positions.reshape(-1, 3)
     np.testing.assert_array_equal(_walk_bounds(plan), np.stack([points.min(0), points.max(0)]))

@@ -25,6 +25,7 @@ __all__ = [
     "smooth",
     "track_camera",
     "track_distance",
+    "track_extremes",
     "turntable_camera",
 ]
 
@@ -215,6 +216,26 @@ def track_distance(
     # in frame when |rel.right| <= (d + rel.forward) tan_x, and the same with up, tan_y
     need = np.maximum(np.abs(rel @ right) / tan_x, np.abs(rel @ up) / tan_y) - rel @ forward
     return float(need.max())
+
+
+def track_extremes(positions: np.ndarray, fov_x: float, aspect: float, direction: np.ndarray = TRACK_DIRECTION,
+                   margin: float = _MARGIN) -> np.ndarray:
+    """Per frame, the points of ``positions`` (F, N, 3) that decide :func:`track_distance`, shape (F, 4, 3).
+
+    The distance a point needs is the largest of four linear functions of it
+    (left, right, top, bottom edge of the frame), whatever the target; the
+    points that maximise each on a frame give that frame's need, so a
+    per-frame summary that keeps them gives the same distance.
+    """
+    forward = -np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    right = np.cross(forward, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    tan_x = math.tan(math.radians(fov_x) / 2) / margin
+    edges = np.stack([right / tan_x - forward, -right / tan_x - forward, up * aspect / tan_x - forward,
+                      -up * aspect / tan_x - forward])  # (4, 3)
+    best = np.argmax(np.asarray(positions) @ edges.T, axis=1)  # (F, 4)
+    return np.take_along_axis(np.asarray(positions), best[..., None], axis=1)
 
 
 def fixed_camera(n_frames: int, position: np.ndarray, look_at: np.ndarray) -> CameraPath:

@@ -33,7 +33,7 @@ from render.backend.renderer import FrameImages, Renderer, choose_variant
 from render.backend.scene import scene_dict
 from render.config.shot import PART_GROUPS, CameraMode, Shot
 from render.frames import cryptomatte, header
-from render.frames.camera import CameraPath, camera_path
+from render.frames.camera import CameraPath, camera_path, track_extremes
 from render.frames.claims import claim
 from render.frames.denoise import Denoiser
 from render.frames.exr import is_complete_exr, read_header, write_exr
@@ -209,13 +209,17 @@ def _pose_for(shot: Shot, rig: Rig) -> ShotPoses:
     return ShotPoses(None, (first, last), fps, held=held)
 
 
-def _pose_summary(rig: Rig, pose: Pose | ShotPoses) -> tuple[np.ndarray, np.ndarray]:
-    """What the camera and the scene need of the whole shot, a chunk at a time: per frame the body
-    centre (mean of the spine joints) and the corners of all joints (F, 3, 3), and the first frame's joints (J, 3)."""
+def _pose_summary(shot: Shot, rig: Rig, pose: Pose | ShotPoses) -> tuple[np.ndarray, np.ndarray]:
+    """What the camera and the scene need of the whole shot, a chunk at a time: per frame the body centre
+    (mean of the spine joints), the corners of all joints and the joints that decide the track camera's
+    distance (:func:`render.frames.camera.track_extremes`), shape (F, 7, 3); and the first frame's joints (J, 3)."""
+    width, height = shot.render.resolution
     parts = []
     for chunk in pose_chunks(pose):
         points = chunk.world[..., :3, 3]
-        parts.append(np.stack([points[:, rig.spine].mean(axis=1), points.min(1), points.max(1)], axis=1))
+        extremes = track_extremes(points, shot.camera.fov, width / height)
+        parts.append(np.concatenate([np.stack([points[:, rig.spine].mean(axis=1), points.min(1), points.max(1)],
+                                              axis=1), extremes], axis=1))
     return np.concatenate(parts), frame_world(pose, 0)[:, :3, 3]
 
 
@@ -232,8 +236,9 @@ def plan_shot(shot: Shot) -> Plan:
     pose = _pose_for(shot, rig)
     mesh = build_creature_mesh(rig, shot.creature, detail=shot.render.detail)
     width, height = shot.render.resolution
-    summary, first = _pose_summary(rig, pose)
-    # the summary's first point is the body centre: centres, bounds and the orbit's subject are those of all joints
+    summary, first = _pose_summary(shot, rig, pose)
+    # the summary's first point is the body centre: centres, bounds, the track distance and the orbit's
+    # subject are those of all joints
     camera = camera_path(shot.camera, summary, np.array([0]), pose.frames, pose.fps, rig.body_length,
                          width / height, subject=first if shot.camera.mode is CameraMode.TURNTABLE else None)
     blur = plan_motion_blur(shot, rig, pose, camera)
@@ -245,7 +250,7 @@ def _walk_bounds(plan: Plan) -> np.ndarray:
     """Corners of all joints over the shot, shape (2, 3)."""
     if plan.bounds is not None:
         return plan.bounds
-    points = _pose_summary(plan.rig, plan.pose)[0].reshape(-1, 3)
+    points = _pose_summary(plan.shot, plan.rig, plan.pose)[0].reshape(-1, 3)
     return np.stack([points.min(0), points.max(0)])
 
 
