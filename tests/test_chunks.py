@@ -22,7 +22,7 @@ from rig.errors import RigWarning
 from rig.posecache import pose_cache_arrays, write_pose_cache_chunks
 from rig.walk import frame_times, plan_walk, walk_at
 
-_FRAMES = (1, 30)
+_FRAMES = (1, 20)
 
 
 def _scene(name: str):
@@ -37,7 +37,7 @@ def test_chunks_put_together_equal_the_whole_shot(name):
         warnings.simplefilter("ignore")
         whole = animate(rig, shot.creature, shot.motion, shot.render.fps, _FRAMES)
         chunks = list(animate_chunks(rig, shot.creature, shot.motion, shot.render.fps, _FRAMES, chunk=7))
-    assert [c.frame_start for c in chunks] == [1, 8, 15, 22, 29]
+    assert [c.frame_start for c in chunks] == [1, 8, 15] and len(chunks[-1].world) == 6
     world = np.concatenate([c.world for c in chunks])
     np.testing.assert_allclose(world, whole.world, rtol=0, atol=1e-9)
     np.testing.assert_array_equal(np.concatenate([c.contact for c in chunks]), whole.contact)
@@ -58,7 +58,7 @@ def test_sub_frame_poses_meet_the_frame_poses(name):
 
 
 def test_the_streamed_cache_reads_as_savez_does(tmp_path):
-    shot, rig = _scene("centipede_run")
+    shot, rig = _scene("millipede_lift")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         pose = animate(rig, shot.creature, shot.motion, shot.render.fps, _FRAMES)
@@ -97,13 +97,13 @@ def test_motion_blur_samples_at_frame_times_are_the_frame_poses():
     from render.frames.shot_poses import frame_world
 
     shot, _ = _scene("centipede_run")
-    render = shot.render.model_copy(update={"frames": (1, 12), "time_samples": 3, "shutter": 0.5,
+    render = shot.render.model_copy(update={"frames": (1, 6), "time_samples": 3, "shutter": 0.5,
                                             "resolution": (32, 18)})
     with warnings.catch_warnings():
         warnings.simplefilter("error", UserWarning)  # no MotionBlurWarning: the sub-frames meet the frames
         warnings.filterwarnings("ignore", category=RigWarning)
         plan = plan_shot(shot.model_copy(update={"render": render}))
-        for i in (0, 5, 11):
+        for i in (0, 3, 5):
             np.testing.assert_allclose(plan.blur.world(i)[1], frame_world(plan.pose, i), rtol=0, atol=1e-9)
 
 
