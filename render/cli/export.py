@@ -13,18 +13,19 @@ import json
 import sys
 from pathlib import Path
 
-from render.cli.common import UsageError, add_common_args, cli_main, one_line_warnings
+from render.cli.common import EXIT_BAD_INPUT, EXIT_IO_ERROR, UsageError, add_common_args, cli_main, one_line_warnings
 from render.config.loader import load_shot, rig_errors_in
 from render.config.scenes import DEFAULT_SCENE
 from render.export.camera import render_camera
 from render.export.gltf import write_gltf
 from render.export.usd import write_usd
+from render.frames import preflight
 from render.geometry.exoskeleton import build_creature_mesh
-from rig.animate import animate
+from rig.animate import animate, animate_chunks
 from rig.atomic_files import write_text
 from rig.binding import build_rig
 from rig.gait_report import STEP_COLUMNS, leg_clearances, step_rows
-from rig.posecache import pose_cache_arrays, write_pose_cache
+from rig.posecache import pose_cache_arrays, write_pose_cache_chunks
 from rig.skeleton import Rig
 
 EXPORTERS = {
@@ -86,6 +87,16 @@ def main(argv=None) -> int:
             _write_json(out, rig_json(rig))
             print(f"wrote {out}: {rig.n_joints} joints, {len(rig.legs)} legs")
             return 0
+        if out.suffix.lower() == ".npz":  # posed and written a chunk of frames at a time
+            first, last = shot.render.frames
+            refused = _pose_cache_refusal(out, rig, last - first + 1)
+            if refused is not None:
+                print(f"error: {refused[1]}", file=sys.stderr)
+                return EXIT_IO_ERROR if refused[0] == "disk" else EXIT_BAD_INPUT
+            chunks = animate_chunks(rig, shot.creature, shot.motion, shot.render.fps, (first, last))
+            write_pose_cache_chunks(out, rig, chunks, last - first + 1, shot.render.fps, first)
+            print(f"wrote {out}: {last - first + 1} frames x {rig.n_joints} joints, {len(rig.legs)} legs")
+            return 0
         pose = animate(rig, shot.creature, shot.motion, shot.render.fps, shot.render.frames)
         writer = CREATURE_WRITERS.get(out.suffix.lower())
         if writer is not None:
@@ -95,14 +106,22 @@ def main(argv=None) -> int:
             print(f"wrote {out}: {pose.n_frames} frames x {rig.n_joints} joints, "
                   f"{mesh.n_triangles} triangles in {len(mesh.parts)} meshes, the render's camera")
             return 0
-        if out.suffix.lower() == ".csv":
-            rows = step_rows(pose_cache_arrays(rig, pose), leg_clearances(rig, shot.creature, pose.world))
-            write_text(out, gait_csv(rows))
-            print(f"wrote {out}: {len(rows)} steps of {len(rig.legs)} legs over {pose.n_frames} frames")
-            return 0
-    write_pose_cache(out, rig, pose)
-    print(f"wrote {out}: {pose.n_frames} frames x {rig.n_joints} joints, {len(rig.legs)} legs")
-    return 0
+        rows = step_rows(pose_cache_arrays(rig, pose), leg_clearances(rig, shot.creature, pose.world))  # .csv
+        write_text(out, gait_csv(rows))
+        print(f"wrote {out}: {len(rows)} steps of {len(rig.legs)} legs over {pose.n_frames} frames")
+        return 0
+
+
+def _pose_cache_refusal(out: Path, rig: Rig, n_frames: int) -> tuple[str, str] | None:
+    """``(kind, message)`` when the pose cache of ``n_frames`` will not fit memory or disk (:mod:`render.frames.preflight`)."""
+    what = f"render.frames ({n_frames} frames of {rig.n_joints} joints)"
+    memory = preflight.memory_need(n_frames, rig.n_joints, (0, 0), 0, 0.0, 0)
+    message = preflight.refusal(what, memory, preflight.available_memory(), "this machine's available memory")
+    if message:
+        return "memory", message
+    disk = preflight.disk_need(0, 0, n_frames, rig.n_joints, True)
+    message = preflight.refusal(what, disk, preflight.free_disk(out.parent), f"the disk of {str(out.parent)!r}")
+    return ("disk", message) if message else None
 
 
 def gait_csv(rows: list[list]) -> str:

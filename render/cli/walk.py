@@ -20,6 +20,12 @@ on a running Dask cluster (:mod:`render.farm.dask_pool`), ``--chunk`` frames per
 task. ``--farm openjd -o job.yaml`` renders nothing and writes an Open Job
 Description job template instead (:mod:`render.farm.openjd`); its last step
 runs ``--encode-only``, which writes the preview from the finished frames.
+
+Before rendering, a shot whose estimated memory or disk need exceeds what
+this machine has is refused with the estimate (:mod:`render.frames.preflight`;
+exit 2 for memory, 74 for disk). Runs that share ``output.dir`` split its
+frames (:mod:`render.frames.claims`); the one that finishes the last frame
+writes the preview.
 """
 
 from __future__ import annotations
@@ -29,13 +35,14 @@ import sys
 from pathlib import Path
 
 from render.backend.variant import VARIANTS, BackendError
-from render.cli.common import UsageError, add_common_args, cli_main, one_line_warnings
+from render.cli.common import EXIT_BAD_INPUT, EXIT_IO_ERROR, UsageError, add_common_args, cli_main, one_line_warnings
 from render.config.loader import load_shot, rig_errors_in
 from render.config.scenes import DEFAULT_SCENE
 from render.config.shot import CameraMode, Shot
 from render.farm.openjd import MAX_CHUNK, job_template, path_default, write_job_template
+from render.frames.preflight import check_render
 from render.frames.ranges import parse_frames
-from render.frames.render_shot import write_preview
+from render.frames.render_shot import write_preview, write_preview_once
 from render.frames.sequence import frame_path, frames_done, plan_shot, render_sequence
 
 __all__ = ["walk_main", "turntable_main"]
@@ -144,6 +151,10 @@ def _print_preview(shot: Shot, paths: list) -> None:
     print(f"wrote {mp4} and {sheet}")
 
 
+def _frame_list(frames: list) -> str:
+    return ",".join(str(f) for f in frames)
+
+
 def _render(args: argparse.Namespace, plan, frames: tuple[int, ...] | None):
     """Render in this process, or on Dask with ``--workers``/``--scheduler``.
 
@@ -180,17 +191,28 @@ def _run(argv, turntable: bool) -> int:
         plan = plan_shot(shot)
     if args.farm:
         return _write_job(args, prog, shot, every)
+    refused = check_render(plan, list(every))
+    if refused is not None:  # before anything is rendered or written
+        print(f"error: {refused[1]}", file=sys.stderr)
+        return EXIT_IO_ERROR if refused[0] == "disk" else EXIT_BAD_INPUT
     try:
         report = _render(args, plan, frames)
     except BackendError as err:
         raise shot_file.error(("render", "variant"), str(err).split(": ", 1)[-1]) from err
     if report.skipped:
         print(f"{len(report.skipped)} frames already finished, skipped (--force renders them again)")
+    if report.taken_over:
+        print(f"took over {len(report.taken_over)} frames claimed by runs that are gone: {_frame_list(report.taken_over)}")
     if report.rendered:
+        print(f"rendered frames {_frame_list(report.rendered)}")
         print(report.summary())
+    if report.elsewhere:
+        print(f"{len(report.elsewhere)} frames left to other runs that claimed them: {_frame_list(report.elsewhere)}; "
+              "the run that finishes the last frame writes the preview")
     preview = shot.output.preview if args.preview is None else args.preview
-    if preview and report.paths:
-        _print_preview(shot, report.paths)
+    if preview and report.paths and report.finished:
+        written = write_preview_once(shot, report.paths)
+        print(f"wrote {written[0]} and {written[1]}" if written else "preview up to date")
     print(f"frames in {shot.output.dir}/{shot.output.name}.####.exr")
     return 0
 

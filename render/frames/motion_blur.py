@@ -11,14 +11,15 @@ with ``ceil(spp / T)`` samples per pixel. The times lie on a grid of ``K``
 sub-frames per frame (:func:`subframe_rate`: ``K = 2 d T``, ``d`` the
 denominator of ``s`` as a fraction of at most 8, so 0.5, 0.25 or 1/3 are
 exact; other shutters are rounded to that grid), and the rig poses the
-creature there with its own API: :func:`rig.animate.animate` at ``K * fps``
-(keys given by ``frame`` are turned into times first, :func:`time_keyed`),
-so that frame ``f`` is sub-frame ``K (f - 1) + 1``. Poses are made on demand,
-a chunk of frames at a time within :data:`POSE_BUDGET` (:class:`MotionBlur`);
-a shot that fits one chunk is posed from its first frame, as its frame poses
-are, and :meth:`MotionBlur.deviation` cross-checks that the sub-frame pose at
-each frame time is the frame's own pose (a difference is warned about with
-the joint at fault). The pose cache keeps one pose per frame. The camera
+creature there. A walk is posed from the frame poses' own plan
+(:class:`render.frames.shot_poses.ShotPoses`, :meth:`rig.animate.Animation.at_times`),
+so a sample at a frame time is that frame's pose exactly; a master rig is
+re-animated at ``K * fps`` (keys given by ``frame`` are turned into times
+first, :func:`time_keyed`), so that frame ``f`` is sub-frame ``K (f - 1) + 1``,
+and :meth:`MotionBlur.deviation` cross-checks it against the frame poses (a
+difference is warned about with the joint at fault). Poses are made on
+demand, a chunk of frames at a time within :data:`POSE_BUDGET`
+(:class:`MotionBlur`). The pose cache keeps one pose per frame. The camera
 moves with the shutter too: turntables on their orbit, other modes linearly
 between their frame positions.
 
@@ -41,6 +42,7 @@ from pydantic import BaseModel
 from render.config.shot import CameraMode, Shot
 from render.frames.camera import CameraPath, turntable_camera
 from render.frames.projection import CameraView, project
+from render.frames.shot_poses import ShotPoses, frame_world
 from rig.animate import animate
 from rig.errors import RigWarning
 from rig.params import KeyParams, MotionParams
@@ -153,26 +155,14 @@ FOOT_RATE = 8
 """Sub-frames per frame at which :func:`foot_blur_px` follows the feet (a swing can be shorter than a frame)."""
 
 
-def _window_travel(screen: np.ndarray, rate: int, shutter: float, n_frames: int) -> np.ndarray:
-    """Largest screen path length of any point in the shutter window around each frame.
-
-    ``screen`` is (N, L, 2) on a grid of ``rate`` steps per frame, frame ``i``
-    at step ``i * rate``; returns (F,) pixels.
-    """
-    steps = np.linalg.norm(np.diff(screen, axis=0), axis=-1)  # (N - 1, L)
-    travelled = np.concatenate([np.zeros((1, steps.shape[1])), np.cumsum(steps, axis=0)])  # (N, L)
-    width = max(1, int(round(shutter * rate)))
-    start = np.clip(rate * np.arange(n_frames) - width // 2, 0, max(len(screen) - 1 - width, 0))
-    end = np.minimum(start + width, len(screen) - 1)
-    return (travelled[end] - travelled[start]).max(axis=1)
-
-
 def foot_blur_px(shot: Shot, rig: Rig, pose: Pose, camera: CameraPath) -> np.ndarray:
     """Screen travel of the fastest foot tip while the shutter is open, per frame.
 
     The feet are followed at :data:`FOOT_RATE` sub-frames per frame (the rig
     posed there, each step seen by the camera at its time), and the travel is
-    the length of each foot's screen path within the open shutter.
+    the length of each foot's screen path within the open shutter. Worked out
+    a chunk of frames at a time (with the sub-frames their windows reach), so
+    memory does not grow with the shot.
 
     Returns
     -------
@@ -183,21 +173,35 @@ def foot_blur_px(shot: Shot, rig: Rig, pose: Pose, camera: CameraPath) -> np.nda
     if len(rig.feet) == 0:
         return np.zeros(F)
     rate = FOOT_RATE
-    at = np.arange(rate * (F - 1) + 1) / rate  # 0-based frame index of each step
+    n = rate * (F - 1) + 1  # sub-frame steps; frame index i at step i * rate
+    width = max(1, int(round(shot.render.shutter * rate)))
+    start = np.clip(rate * np.arange(F) - width // 2, 0, max(n - 1 - width, 0))
+    end = np.minimum(start + width, n - 1)
+    out = np.empty(F)
+    per = chunk_frames(rate, rig.n_joints)
+    for a in range(0, F, per):
+        b = min(a + per, F)
+        lo, hi = int(start[a:b].min()), int(end[a:b].max())
+        screen = _feet_on_screen(shot, rig, pose, camera, lo, hi)  # (hi - lo + 1, L, 2)
+        steps = np.linalg.norm(np.diff(screen, axis=0), axis=-1)
+        travelled = np.concatenate([np.zeros((1, steps.shape[1])), np.cumsum(steps, axis=0)])
+        out[a:b] = (travelled[end[a:b] - lo] - travelled[start[a:b] - lo]).max(axis=1)
+    return out
+
+
+def _feet_on_screen(shot: Shot, rig: Rig, pose: Pose, camera: CameraPath, lo: int, hi: int) -> np.ndarray:
+    """Pixel positions (N, L, 2) of the foot tips at sub-frame steps ``lo..hi`` of :data:`FOOT_RATE` per frame."""
+    rate = FOOT_RATE
+    steps = np.arange(lo, hi + 1)
     if shot.camera.mode is CameraMode.TURNTABLE:
-        feet = np.broadcast_to(pose.positions[0, rig.feet], (len(at), len(rig.feet), 3))
-    else:  # in chunks of frames (memory), each starting where the last ended: feet are absolute in time
-        base, step = rate * (pose.frame_start - 1) + 1, chunk_frames(rate, rig.n_joints) * rate
-        feet = np.concatenate([
-            _subframe_pose(shot, rig, rate, lo, min(lo + step - 1, base + rate * (F - 1))).positions[:, rig.feet]
-            for lo in range(base, base + rate * (F - 1) + 1, step)
-        ])
-    origins, targets = _cameras(shot, pose, camera, at[:, None] + pose.frame_start - pose.frames[0])
-    width, height = shot.render.resolution
-    screen = np.stack([
-        project(feet[k], CameraView(origins[k, 0], targets[k, 0], shot.camera.fov, (width, height))) for k in range(len(at))
-    ])  # (N, L, 2)
-    return _window_travel(screen, rate, shot.render.shutter, F)
+        feet = np.broadcast_to(frame_world(pose, 0)[rig.feet, :3, 3], (len(steps), len(rig.feet), 3))
+    else:
+        base = rate * (pose.frame_start - 1) + 1  # sub-frame number of step 0
+        feet = _subframe_world(shot, rig, pose, rate, base + lo, base + hi)[:, rig.feet][..., :3, 3]
+    origins, targets = _cameras(shot, pose, camera, (steps / rate)[:, None] + pose.frame_start - pose.frames[0])
+    size = tuple(shot.render.resolution)
+    return np.stack([project(feet[k], CameraView(origins[k, 0], targets[k, 0], shot.camera.fov, size))
+                     for k in range(len(steps))])
 
 
 def auto_time_samples(blur_px: np.ndarray, spp: int) -> int:
@@ -229,11 +233,13 @@ class MotionBlur:
     Sub-frame poses are made a chunk of :func:`chunk_frames` frames at a
     time (chunk ``c`` holds frame indices ``c * chunk`` to ``(c + 1) * chunk - 1``,
     the same in every process, so every process renders the same pixels) and
-    the last chunk is kept. A shot that fits in one chunk is posed from its
-    first frame's time, as its frame poses are, so a sample at a frame time
-    is that frame's pose exactly; a later chunk starts at its own first
-    sample, and a rig whose secondary motion depends on where posing starts
-    (antenna sweep, spring) can differ there (:attr:`deviation`, warned about).
+    the last chunk is kept. A walk's samples come from the plan of its frame
+    poses, so a sample at a frame time is that frame's pose exactly. A master
+    rig is re-animated per chunk: a shot that fits in one chunk is posed from
+    its first frame's time, as its frame poses are; a later chunk starts at its
+    own first sample, and a rig whose secondary motion depends on where
+    posing starts (antenna sweep, spring) can differ there (:attr:`deviation`,
+    warned about).
 
     Attributes
     ----------
@@ -274,7 +280,8 @@ class MotionBlur:
     def world(self, i: int) -> np.ndarray:
         """The rig's pose at each time sample of frame index ``i`` (0-based), shape (T, J, 4, 4)."""
         if self.shot.camera.mode is CameraMode.TURNTABLE:  # the creature is held; only the camera moves
-            return np.broadcast_to(self.pose.world[i], (self.samples,) + self.pose.world.shape[1:])
+            world = frame_world(self.pose, i)
+            return np.broadcast_to(world, (self.samples,) + world.shape)
         c = int(i) // self.chunk
         if c not in self._cache:
             self._cache.clear()
@@ -300,15 +307,19 @@ class MotionBlur:
         if c == 0:
             # from the shot's first frame on, as the frame poses are (secondary motion runs from the start
             # of what is posed); the first frame's earlier samples are posed on their own
-            fine = _subframe_pose(shot, rig, rate, base, end).world
+            fine = _subframe_world(shot, rig, pose, rate, base, end)
             if early > 0:
-                fine = np.concatenate([_subframe_pose(shot, rig, rate, base - early, base - 1).world, fine])
+                fine = np.concatenate([_subframe_world(shot, rig, pose, rate, base - early, base - 1), fine])
         else:
-            fine = _subframe_pose(shot, rig, rate, base - early, end).world
+            fine = _subframe_world(shot, rig, pose, rate, base - early, end)
         n = last - first + 1
         index = rate * np.arange(n)[:, None] + (steps + early)[None, :]  # (n, T) into fine
-        deviation = _frame_deviation(fine[rate * np.arange(n) + early], pose.world[first:last + 1])
-        deviation = (deviation[0], deviation[1] + first, deviation[2])
+        if _exact_in_time(pose):  # sub-frame poses come from the frame poses' own plan
+            deviation = (0.0, first, 0)
+        else:
+            frames = np.stack([frame_world(pose, k) for k in range(first, last + 1)])
+            deviation = _frame_deviation(fine[rate * np.arange(n) + early], frames)
+            deviation = (deviation[0], deviation[1] + first, deviation[2])
         if deviation[0] > FRAME_TOLERANCE:
             metres, i, j = deviation
             warnings.warn(MotionBlurWarning(
@@ -317,6 +328,19 @@ class MotionBlur:
                 f"{rig.names[j]}); the blur follows the sub-frame motion"
             ), stacklevel=3)
         return fine[index], deviation
+
+
+def _exact_in_time(pose) -> bool:
+    return isinstance(pose, ShotPoses) and pose.animation is not None and pose.animation.exact_in_time
+
+
+def _subframe_world(shot: Shot, rig: Rig, pose, rate: int, lo: int, hi: int) -> np.ndarray:
+    """World transforms (N, J, 4, 4) at sub-frames ``lo..hi`` of the ``rate * fps`` grid: from the frame
+    poses' plan where it poses any time (then a sub-frame at a frame time is that frame's pose exactly),
+    else the rig re-animated at ``rate * fps``."""
+    if _exact_in_time(pose):
+        return pose.animation.at_times((np.arange(lo, hi + 1) - 1.0) / (shot.render.fps * rate))
+    return _subframe_pose(shot, rig, rate, lo, hi).world
 
 
 def _subframe_pose(shot: Shot, rig: Rig, rate: int, lo: int, hi: int) -> Pose:
