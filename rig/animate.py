@@ -51,4 +51,4 @@ def animate(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float
     if motion.blend is None:
         return posed
     numbers = np.arange(frames[0], frames[1] + 1)
-    return blend_poses(rig, walked.pose, posed, joint_weights(rig, motion.blend, numbers, fps))
+    return blend_poses(rig, walked.pose, posed, joint_weights(rig, motion.blend, numbers, fps), creature)

@@ -29,12 +29,15 @@ walking rig plants it, or where its weight is 1 and it touches the ground.
 
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 
 from .errors import RigInputError
 from .keys import keyed_values
+from .knees import keep_knees_in_pose
 from .maths import inverse_rigid, min_rotation, slerp_matrices
-from .params import BlendParams
+from .params import BlendParams, CreatureParams
 from .skeleton import Pose, Rig
 
 __all__ = ["joint_weights", "blend_poses"]
@@ -62,13 +65,17 @@ def joint_weights(rig: Rig, blend: BlendParams, frames: np.ndarray, fps: float) 
     return out
 
 
-def blend_poses(rig: Rig, walk: Pose, master: Pose, weights: np.ndarray) -> Pose:
+def blend_poses(rig: Rig, walk: Pose, master: Pose, weights: np.ndarray,
+                creature: Optional[CreatureParams] = None) -> Pose:
     """Blend two poses of ``rig`` joint by joint.
 
     Parameters
     ----------
     walk, master : Pose; same frames, world transforms (F, J, 4, 4)
     weights : array, shape (F, J); 0 takes ``walk``, 1 takes ``master``
+    creature : CreatureParams, optional; given, the blended legs keep its
+        species' knee rule as both rigs do (``rig.knees``: rotations do not
+        blend linearly in height, so a knee can rise a little above the rule)
 
     Returns
     -------
@@ -102,6 +109,8 @@ def blend_poses(rig: Rig, walk: Pose, master: Pose, weights: np.ndarray) -> Pose
 
     _keep_feet_above_ground(rig, world)
     all_walk, all_master = (w == 0).all(axis=1), (w == 1).all(axis=1)
+    if creature is not None:
+        keep_knees_in_pose(rig, creature, world, ~(all_walk | all_master))
     world[all_walk], world[all_master] = Ww[all_walk], Wm[all_master]
     wf = w[:, rig.feet]
     contact = np.where(wf == 0, walk.contact, np.where(wf == 1, master.contact, False))

@@ -19,10 +19,12 @@ from __future__ import annotations
 import numpy as np
 
 from .ik import LegChains, LegSolution, turn_legs
+from .params import CreatureParams
+from .skeleton import Rig
 from .species import KneeRule
-from .tube_sizes import TubeSizes
+from .tube_sizes import TubeSizes, tube_sizes
 
-__all__ = ["knee_turn", "knee_local", "keep_knees"]
+__all__ = ["knee_turn", "knee_local", "keep_knees", "keep_knees_in_pose"]
 
 _SCAN = 48  # steps of the search round the circle (OUTSIDE_BODY)
 
@@ -131,3 +133,23 @@ def keep_knees(chains: LegChains, parents: np.ndarray, solved: LegSolution, rule
     turn = knee_turn(solved.positions, parents, chains.knee, rule, sizes.segment_half_width[segment],
                      sizes.segment_half_height[segment], knee_radius, direction)
     return turn_legs(solved.positions, solved.rotations, turn)
+
+
+def keep_knees_in_pose(rig: Rig, creature: CreatureParams, world: np.ndarray, frames: np.ndarray) -> None:
+    """``keep_knees`` on the legs of a whole pose ``world`` (F, J, 4, 4), in place, at ``frames`` (F,) bool.
+
+    For poses made otherwise than by a leg IK (a blend of two rigs' poses):
+    the same rule, the same turn about the coxa-foot line.
+    """
+    if not frames.any() or not len(rig.legs):
+        return
+    chains = LegChains.from_rig(rig, creature)
+    picked = world[frames]
+    legs = picked[:, rig.legs]  # (n, L, K+1, 4, 4)
+    none = np.zeros(legs.shape[:2])
+    solved = LegSolution(legs[..., :3, 3].copy(), legs[..., :3, :3].copy(), none, none, none)
+    positions, rotations = keep_knees(chains, picked[:, chains.hip_parent], solved, creature.species.leg.knee_rule,
+                                      tube_sizes(rig, creature), rig.leg_segment - 1, rig.leg_side)
+    legs[..., :3, 3], legs[..., :3, :3] = positions, rotations
+    picked[:, rig.legs] = legs
+    world[frames] = picked

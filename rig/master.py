@@ -72,10 +72,13 @@ from .chains import CurveChain, GroupChain
 from .errors import RigWarning
 from .ik import LegChains, chain_positions, pose_legs, solve_legs
 from .keys import Channel, Control, RigKeys
+from .knees import keep_knees
 from .maths import euler_matrix, rigid_transform, slerp_matrices
 from .naming import JointKey, Namer
 from .params import CreatureParams, LimbMode, LimbModes, MasterParams
 from .skeleton import Part, Pose, Rig, Side
+from .species import KneeRule
+from .tube_sizes import TubeSizes, tube_sizes
 
 if TYPE_CHECKING:
     from scipy import sparse
@@ -146,6 +149,8 @@ class MasterRig:
     spine: CurveChain
     spine_controls: tuple[str, ...]
     legs: LegChains
+    knee_rule: KneeRule
+    sizes: TubeSizes
     curves: tuple[tuple[_Limb, CurveChain], ...]
     mouthparts: tuple[tuple[_Limb, GroupChain], ...]
 
@@ -214,6 +219,8 @@ class MasterRig:
             spine=CurveChain(rig.rest_positions[rig.spine], knots),
             spine_controls=tuple(name_of[k] for k in spine_keys),
             legs=LegChains.from_rig(rig, creature),
+            knee_rule=creature.species.leg.knee_rule,
+            sizes=tube_sizes(rig, creature),
             curves=tuple((_Limb(j, p, tuple(name_of[k] for k in ck)), ch) for j, p, ch, ck in curve_limbs),
             mouthparts=tuple((_Limb(j, p, (name_of[ck],)), ch) for j, p, ch, ck in mouth_limbs),
         )
@@ -316,6 +323,8 @@ class MasterRig:
             targets = rig.rest_positions[rig.feet] + v[..., :3]
             solved = solve_legs(chains, parent, targets, pole=np.radians(v[..., 3]))
             _warn_out_of_reach(rig, solved.overreach)
+            # the walking rig's knee rule, the same code: the plane turns on about the coxa-foot line
+            keep_knees(chains, parent, solved, self.knee_rule, self.sizes, rig.leg_segment - 1, rig.leg_side)
             return solved
 
         mode, w = self.modes.legs, np.clip(v[..., 7], 0.0, 1.0)

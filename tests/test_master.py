@@ -8,11 +8,14 @@ import pytest
 from rig.binding import build_rig
 from rig.chains import GroupChain
 from rig.errors import RigInputError
+from rig.ik import LegChains, solve_legs
 from rig.keys import RigKeys
+from rig.knees import knee_local
 from rig.master import MasterRig
 from rig.maths import slerp_matrices
 from rig.params import CreatureParams, Interpolation, LimbMode, LimbModes
 from rig.skeleton import Side
+from rig.tube_sizes import tube_sizes
 from walk_checks import bone_change_from_rest, rotation_error
 
 CREATURE = CreatureParams(kind="centipede", segments=15, leg_joints=5, length=0.08, name="Scolo")
@@ -86,10 +89,45 @@ def test_master_legs_reach_their_keyed_feet_and_the_others_interpolate(rig):
     assert np.allclose(feet[rig.leg_side < 0], 0.0, atol=1e-12)  # right side untouched
 
 
+def _knee_height_over_the_top(rig, world):
+    """How far (m) each knee is above the top of its trunk segment, (F, L) (the centipede's knee rule)."""
+    chains = LegChains.from_rig(rig, CREATURE)
+    parents = world[:, chains.hip_parent]
+    local = knee_local(world[:, rig.legs[:, chains.knee]][..., :3, 3], parents)
+    return local[..., 1] - tube_sizes(rig, CREATURE).segment_half_height[rig.leg_segment - 1]
+
+
 def test_unkeyed_master_rig_stands_in_the_rest_pose(rig):
-    pose = _pose(_master(rig), _master(rig).new_keys())
+    pose = _pose(_master(rig, legs=LimbMode.FK), _master(rig).new_keys())
     assert np.abs(pose.world - rig.rest_world).max() < 1e-12
     assert pose.contact.all()
+    # the IK keeps the knee rule: legs whose rest knee is above the body (the thin tail's) turn
+    # about the coxa-foot line onto it, as the walking rig's do; all others stand at rest
+    ik = _pose(_master(rig), _master(rig).new_keys()).world
+    high = _knee_height_over_the_top(rig, rig.rest_world[None])[0] > 0
+    assert high.any() and not high.all()
+    moved = np.abs(ik - rig.rest_world).max(axis=(0, 2, 3)) > 1e-12
+    assert np.array_equal(np.flatnonzero(moved), np.sort(rig.legs[high].ravel()))
+    assert np.abs(ik[:, rig.feet][..., :3, 3] - rig.rest_world[rig.feet][..., :3, 3]).max() < 1e-12
+    assert _knee_height_over_the_top(rig, ik).max() <= 1e-12
+
+
+def test_the_master_legs_ik_keeps_the_knee_below_the_top_of_the_body(rig):
+    """A master foot keyed up and in lifts its knee above the back; the IK turns it down, the foot stays keyed."""
+    master = _master(rig, legs=LimbMode.IK)
+    keys = master.new_keys()
+    lift = np.array([-0.003, 0.004, 0.0])  # in towards the body and up
+    keys.set(master.leg_controls[0], 1, lift)
+    pose = _pose(master, keys)
+    leg = master.master_legs[0]
+    assert np.allclose(pose.positions[0, rig.feet[leg]], rig.rest_positions[rig.feet[leg]] + lift, atol=1e-12)
+    assert _knee_height_over_the_top(rig, pose.world)[0].max() <= 1e-12
+    chains = LegChains.from_rig(rig, CREATURE)  # without the rule the same IK puts that knee over the back
+    targets = rig.rest_positions[rig.feet] + np.where(np.arange(len(rig.legs))[:, None] == leg, lift, 0.0)
+    plain = solve_legs(chains, pose.world[:1, chains.hip_parent], targets[None])
+    world = pose.world[:1].copy()
+    world[0, rig.legs[leg], :3, 3] = plain.positions[0, leg]
+    assert _knee_height_over_the_top(rig, world)[0, leg] > 1e-4
 
 
 @pytest.mark.parametrize("weight,pure", [(0.0, LimbMode.FK), (1.0, LimbMode.IK)])
@@ -107,9 +145,11 @@ def test_fk_leg_with_the_ik_angles_is_the_ik_leg(rig):
     keys = master.new_keys()
     keys.set(master.leg_controls[0], 1, [0.0], "ik")
     keys.set(master.leg_controls[0], 1, [-25.0], "swing")
-    keys.set(master.leg_controls[0], 1, [15.0], "lift")
+    keys.set(master.leg_controls[0], 1, [-5.0], "lift")
     keys.set(master.leg_controls[0], 1, [-10.0], "bend")
-    fk_foot = _pose(master, keys).positions[0, rig.feet[master.master_legs[0]]]
+    fk = _pose(master, keys)
+    assert _knee_height_over_the_top(rig, fk.world)[0, master.master_legs[0]] < 0  # the IK's knee rule does not act
+    fk_foot = fk.positions[0, rig.feet[master.master_legs[0]]]
     ik = _master(rig, legs=LimbMode.IK)
     ik_keys = ik.new_keys()
     ik_keys.set(ik.leg_controls[0], 1, fk_foot - rig.rest_positions[rig.feet[ik.master_legs[0]]])

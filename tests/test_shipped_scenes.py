@@ -34,8 +34,6 @@ NOT_YET = {  # (scene, check): what fails
     ("millipede_stop_backup", "clearance"): "as the wave turns from backing to walking on, neighbours paused at "
                                             "slightly different points of their swings undo them at different times; "
                                             "legs 35 and 36 pass each other for 3 frames (-0.41 mm), 22 and 23 touch in one (-0.01 mm)",
-    ("centipede_strike", "knees"): "the master rig poses the legs while it strikes; the knee rule is the walking "
-                                   "rig's (knee 0.8 mm above the back)",
 }
 
 
