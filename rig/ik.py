@@ -95,11 +95,12 @@ class LegChains:
 
     @cached_property
     def turn_bases(self) -> np.ndarray:
-        """(L, 3, 3, 3): the rest bases whose sum, weighted by the cosine and sine of a bone's turn in the
-        leg's plane and 1, turned by the posed frame, is its rotation (``_posed``)."""
+        """(L, 3, 9): the rest bases (3 x 3 each, side by side) whose sum, weighted by the cosine and sine of a
+        bone's turn in the leg's plane and 1, turned by the posed frame, is its rotation (``_posed``)."""
         a0, b0, n0 = self.axis, self.side_axis, self.normal
         z = np.zeros_like(a0)
-        return np.stack([np.stack([a0, b0, z], 1), np.stack([-b0, a0, z], 1), np.stack([z, z, n0], 1)], 1)
+        bases = np.stack([np.stack([a0, b0, z], 1), np.stack([-b0, a0, z], 1), np.stack([z, z, n0], 1)], 1)
+        return np.ascontiguousarray(bases.transpose(0, 2, 1, 3)).reshape(len(a0), 3, 9)  # (L, m, c x j)
 
     @classmethod
     def from_rig(cls, rig: Rig, creature: CreatureParams) -> "LegChains":
@@ -266,11 +267,9 @@ def _posed(legs, R_body, hip, swing, direction, bend, pole, positions, rotations
     cos_tip, sin_tip = tip_x / reach, tip_y / reach
     steps = np.stack([c * cos_tip + s * sin_tip, s * cos_tip - c * sin_tip], axis=-1)  # (F, L, K, 2)
     planar = np.concatenate([np.zeros(steps.shape[:-2] + (1, 2)), np.cumsum(steps, axis=-2)], axis=-2)
-    wa = np.einsum("flij,flj->fli", R_body, a)
-    wb = np.einsum("flij,flj->fli", R_body, b)
-    wn = np.einsum("flij,flj->fli", R_body, normal)
     F, L, K = steps.shape[:3]
-    np.matmul(planar, np.stack([wa, wb], axis=-2), out=positions)  # (F, L, K+1, 2) @ (F, L, 2, 3)
+    frame = np.matmul(R_body, np.stack([a, b, normal], axis=-1))  # (F, L, 3, 3): world a, b, n as columns
+    np.matmul(planar, frame[..., :2].swapaxes(-1, -2), out=positions)  # (F, L, K+1, 2) @ (F, L, 2, 3)
     positions += hip[:, :, None]
     # joint k: rest basis (axis a0, side_axis b0, normal n0) -> posed (a, b, n), turned in the plane by
     # turn_k = phi_k - rest angle_k:  R_k = cos(turn_k) P + sin(turn_k) Q + N, where
@@ -278,11 +277,12 @@ def _posed(legs, R_body, hip, swing, direction, bend, pole, positions, rotations
     cos_phi, sin_phi = steps[..., 0] / legs.lengths, steps[..., 1] / legs.lengths
     coef = np.stack([cos_phi * legs.cos_angles + sin_phi * legs.sin_angles,
                      sin_phi * legs.cos_angles - cos_phi * legs.sin_angles, np.ones_like(cos_phi)], axis=-1)
-    PQN = np.matmul(np.stack([wa, wb, wn], axis=-1)[:, :, None], legs.turn_bases[None])  # (F, L, 3, 3, 3)
+    # P, Q and N of every leg in one product: (F, L, 3, 3 x 3) of rows i, then (P, Q, N) x columns
+    PQN = np.matmul(frame, legs.turn_bases).reshape(F, L, 3, 3, 3).transpose(0, 1, 3, 2, 4).reshape(F, L, 3, 9)
     if rotations.flags.c_contiguous:
-        np.matmul(coef, PQN.reshape(F, L, 3, 9), out=rotations.reshape(F, L, K + 1, 9)[:, :, :K])
+        np.matmul(coef, PQN, out=rotations.reshape(F, L, K + 1, 9)[:, :, :K])
     else:  # a view of 4 x 4 transforms
-        np.einsum("flkc,flcij->flkij", coef, PQN, out=rotations[:, :, :K])
+        rotations[:, :, :K] = np.matmul(coef, PQN).reshape(F, L, K, 3, 3)
     rotations[:, :, K] = rotations[:, :, K - 1]  # the foot tip turns with its last bone
 
 
