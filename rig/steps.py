@@ -18,9 +18,16 @@ the wave clock, so any frame (or sub-frame) reads the same steps:
 - **Footholds** are placed where the leg's neutral foot will be at the
   middle of the coming stance (when its phase reaches it, found on the wave
   clock, which knows the whole speed curve; ``hold(legs, s, t)`` gives the
-  ground point for a head arc length and time); a swing landing early sets
-  its foot down as far along as it got. The duty factor of a step is taken
-  at its lift-off speed.
+  ground point for a head arc length and time; where the body stops or
+  turns back before that middle, as far on from there as the phase still to
+  go, at the stride it was walking: so neighbours keep their lag); a swing
+  landing early sets its foot down as far along as it got. The duty factor
+  of a step is taken at its lift-off speed.
+- **Paused** swings (landed early as the wave stopped or turned) are taken
+  up again to be finished, or undone if the wave turned, only where the
+  wave will carry them through, and for the least time of a swing, before
+  it turns or stops again; otherwise the foot stays down and undoes the
+  swing with its neighbours once the wave comes back.
 
 Contact is True in stance. The plan is vectorised over legs and steps
 forward event by event. A swinging foot also folds in towards its coxa
@@ -216,6 +223,30 @@ class _Plan:
         self.records = [(standing, np.full(n, clock.t[0] - 1.0), False, self.held[standing], self.held[standing],
                          W0[standing], W0[standing], self.t[standing], np.ones(n), np.zeros(n), np.ones(n))]
 
+    def _arc_of_place(self, legs: np.ndarray, t: np.ndarray, place: np.ndarray, t_land: np.ndarray) -> np.ndarray:
+        """Head arc length (n,) at which each leg's neutral foot is over its phase ``place`` (n,).
+
+        ``t`` (n,) is when the wave gets there (``WaveClock.time_reaching``).
+        Where it stops or turns back short of it, the rest is added at the
+        stride of the speed at ``t_land`` (n,), when the foot comes down: a
+        foothold set down as the body stops is as far on as its place in the
+        wave, as a walking foot's is, so neighbours keep their lag between
+        them (under the neutral feet at the stop they would stand a lag times
+        a stride nearer each other than when walking).
+        """
+        clock = self.clock
+        s = clock.arc_at(t)
+        known = np.isfinite(t)
+        short = np.zeros(len(legs))
+        short[known] = place[known] - clock.at_leg(t[known], legs[known])
+        return s + short * self.gait.stride_table(clock.at(t_land, clock.v) / self.BL)
+
+    def _whole_swing(self, v: np.ndarray) -> np.ndarray:
+        """How long (s) a whole swing takes at speed ``v`` (m/s), shape of ``v``."""
+        gait = self.gait
+        frac = 1.0 - gait.duty(v / self.BL)
+        return np.clip(frac * gait.stride_table(v / self.BL) / np.maximum(np.abs(v), _STILL), _SHORTEST, gait.max_swing)
+
     def _ground(self, points: np.ndarray) -> np.ndarray:
         return points if self.terrain is None else self.terrain.onto(points)
 
@@ -254,9 +285,12 @@ class _Plan:
         t_exit[moving] = clock.first_reach(legs[moving], self.t[legs][moving], level[moving], way[moving], end[moving])
         go = np.isfinite(t_exit)
         _advance(self.t, self.iv, legs[~go], end[~go], clock, len(clock.t))
-        up, te, fwd = legs[go], t_exit[go], way[go] > 0
+        up, te, fwd, end = legs[go], t_exit[go], way[go] > 0, end[go]
         stays = self._stand_on(up, te, fwd)
-        up, te, fwd = up[~stays], te[~stays], fwd[~stays]
+        up, te, fwd, end = up[~stays], te[~stays], fwd[~stays], end[~stays]
+        waits = self._turns_back_first(up, te, fwd, end)
+        _advance(self.t, self.iv, up[waits], end[waits], clock, len(clock.t))
+        up, te, fwd = up[~waits], te[~waits], fwd[~waits]
         if not len(up):
             return up
         v = clock.at(te, clock.v)
@@ -279,7 +313,7 @@ class _Plan:
         self.resumed[up] = p
         span = np.abs(w_to - w)
         longest = gait.max_swing * np.maximum(1.0, span / frac)  # a swing with further to go may take as much longer
-        whole = np.clip(frac * gait.stride_table(v / self.BL) / np.maximum(np.abs(v), _STILL), _SHORTEST, gait.max_swing)
+        whole = self._whole_swing(v)
         self.duration[up] = np.clip(span * gait.stride_table(v / self.BL) / np.maximum(np.abs(v), _STILL), _SHORTEST, longest)
         self.least[up] = _LEAST_SWING * whole
         self.duration[up] = np.maximum(self.duration[up], self.least[up])
@@ -310,6 +344,28 @@ class _Plan:
         self.t[legs], self.iv[legs] = te[stays], self.clock.interval(te[stays])
         return stays
 
+    def _turns_back_first(self, up: np.ndarray, te: np.ndarray, fwd: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """Which of the paused legs about to lift at ``te`` stay paused, shape of ``up`` (bool): those whose swing
+        the wave would take up only to turn back (or stop) before it is done, or before the least time of a
+        swing (``_LEAST_SWING``) is up.
+
+        Lifted, such a foot is held in the air for that least time while the
+        wave runs the other way and its neighbours, paused a little further
+        on, undo their swings under it; standing, it undoes its own with them.
+        """
+        clock = self.clock
+        w = np.where(fwd, self.hi[up], self.lo[up])
+        on = (self.p_to[up] > self.p_from[up]) == fwd
+        level = np.where(on, self.p_to[up], self.p_from[up])
+        resumes = self.paused[up] & np.where(fwd, level > w, level < w)
+        out = np.zeros(len(up), bool)
+        if resumes.any():
+            r = np.flatnonzero(resumes)
+            v = clock.at(te[r], clock.v)
+            done = clock.first_reach(up[r], te[r], level[r], np.where(fwd[r], 1, -1), end[r])
+            out[r] = ~np.isfinite(done) | (clock.t[end[r]] < te[r] + _LEAST_SWING * self._whole_swing(v))
+        return out
+
     def land(self, legs: np.ndarray, way: np.ndarray, end: np.ndarray) -> None:
         """Swinging ``legs`` land when the wave brings them (or their time is up) in this run of the grid."""
         clock, gait = self.clock, self.gait
@@ -339,7 +395,8 @@ class _Plan:
         t_mid = tl.copy()  # when the wave is at the stance's middle
         if find.any():  # under the neutral foot at that middle
             t_mid[find] = clock.time_reaching(down[find], tl[find], bound[find], toward[find])
-            target[find] = self.hold(down[find], clock.arc_at(t_mid[find]), t_mid[find])
+            s_mid = self._arc_of_place(down[find], t_mid[find], bound[find], tl[find])
+            target[find] = self.hold(down[find], s_mid, t_mid[find])
         start = self.start[down]
         on_time = done >= 1.0 - 1e-6  # a wave-driven landing is on time (to rounding)
         spot = np.where(on_time[:, None], target, self._ground(start + done[:, None] * (target - start)))

@@ -30,11 +30,7 @@ from rig.species import KneeRule
 from rig.tube_sizes import tube_sizes
 
 SCENES = sorted(Path(__file__).resolve().parents[1].glob("scenes/*.yaml"))
-NOT_YET = {  # (scene, check): what fails
-    ("millipede_stop_backup", "clearance"): "as the wave turns from backing to walking on, neighbours paused at "
-                                            "slightly different points of their swings undo them at different times; "
-                                            "legs 35 and 36 pass each other for 3 frames (-0.41 mm), 22 and 23 touch in one (-0.01 mm)",
-}
+NOT_YET: dict[tuple[str, str], str] = {}  # (scene, check): what fails (none now)
 
 
 def _mark(scene: str, check: str):
