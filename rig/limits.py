@@ -17,9 +17,12 @@ stride is limited to the largest that
   the walking rig poses them, at 24 phases of the cycle and either side of
   the nearest pass, ``lag`` apart, with the renderer's radii; a straight
   body, one bent like the path's tightest turn, and the running
-  centipede's body wave), keeping a margin of a quarter of a leg radius
-  (terrain and the irregular steps of stops and turns back are not
-  walked: the margin is for them). One neighbour pair of each distinct
+  centipede's body wave), keeping a margin of a quarter of a leg radius,
+  half a radius in a shot that turns back (terrain and the irregular steps
+  of stops and turns back are not walked: the margin is for them; as the
+  wave turns, footholds set down at the turn stand a lag times a stride
+  nearer each other than walking sets them, and the first swings the other
+  way start from there). One neighbour pair of each distinct
   shape is walked, every pair under a body wave.
 
 A limit below the stride the config gave is reported by the walking rig,
@@ -47,6 +50,7 @@ _REACH = 0.97
 _TRIES = np.geomspace(0.05, 1.0, 7)  # strides tried first, as fractions of the asked one (it last)
 _REFINE = 5  # then halvings (in log) of the bracket
 _MARGIN = 0.25  # leg radii
+_MARGIN_BACKS = 0.5  # where the shot turns back
 _PAIRS = 6  # at most this many neighbour pairs of distinct shape are walked
 _SPEEDS = (0.0, 0.1, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0)  # body lengths per second, besides the tables' keys
 
@@ -82,9 +86,13 @@ def _stance_share(gait: Gait, motion: MotionParams, duty, stride, v) -> np.ndarr
     longest swing makes feet land early; half a cycle either way if the shot stops or turns back
     (a foot landed as the body stops is centred on the rest of its stance, ``rig.steps``)."""
     share = np.maximum(duty, 1.0 - gait.max_swing * np.abs(v) / np.maximum(stride, 1e-12))
+    return np.minimum(np.maximum(share, 1.0 if _stops(motion) else 0.0), 1.0)
+
+
+def _stops(motion: MotionParams, back: bool = False) -> bool:
+    """Whether the shot stops or turns back (``back``: turns back)."""
     speeds = np.array([motion.speed] if isinstance(motion.speed, (int, float)) else [x for _, x in motion.speed])
-    stops = (speeds == 0).any() or (speeds.min() < 0 < speeds.max())
-    return np.minimum(np.maximum(share, 1.0 if stops else 0.0), 1.0)
+    return bool((not back and (speeds == 0).any()) or (speeds.min() < 0 < speeds.max()))
 
 
 def _top_speed(motion: MotionParams) -> float:
@@ -156,13 +164,14 @@ def _clearance_limit(gait, rig, creature, motion, chains, sizes, duty, cap, lag,
                       _curvature(rig, creature, motion, v))
     P, T = len(pairs), len(_TRIES)
     whole = probe.clear(np.broadcast_to(cap[:, None, None], (len(cap), 1, P)))[:, 0]  # the stride asked: (V, P)
-    if (whole >= _MARGIN * sizes.leg_radius).all():
+    margin = _MARGIN_BACKS if _stops(motion, back=True) else _MARGIN
+    if (whole >= margin * sizes.leg_radius).all():
         return np.full_like(cap, np.inf), tuple(int(k) for k in pairs[0])
     tried = probe.clear(np.broadcast_to(cap[:, None, None] * _TRIES[None, :-1, None], (len(cap), T - 1, P)))
     tried = np.concatenate([tried, whole[:, None]], axis=1)  # (V, T, P)
     # what a stride may not do: bring the tubes nearer than the margin, or, where the creature
     # is cramped standing still (a bend too tight for its legs), half a leg radius nearer than that
-    floor = np.minimum(_MARGIN * sizes.leg_radius, tried[:, 0] - 0.5 * sizes.leg_radius)  # (V, P)
+    floor = np.minimum(margin * sizes.leg_radius, tried[:, 0] - 0.5 * sizes.leg_radius)  # (V, P)
     ok = tried >= floor[:, None]
     ok[:, 0] = True
     first_bad = np.where((~ok).any(axis=1), np.argmin(ok, axis=1), T)  # (V, P)

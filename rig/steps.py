@@ -18,16 +18,14 @@ the wave clock, so any frame (or sub-frame) reads the same steps:
 - **Footholds** are placed where the leg's neutral foot will be at the
   middle of the coming stance (when its phase reaches it, found on the wave
   clock, which knows the whole speed curve; ``hold(legs, s, t)`` gives the
-  ground point for a head arc length and time; where the body stops or
-  turns back before that middle, as far on from there as the phase still to
-  go, at the stride it was walking: so neighbours keep their lag); a swing
-  landing early sets its foot down as far along as it got. The duty factor
-  of a step is taken at its lift-off speed.
+  ground point for a head arc length and time); a swing landing early sets
+  its foot down as far along as it got. The duty factor of a step is taken
+  at its lift-off speed.
 - **Paused** swings (landed early as the wave stopped or turned) are taken
-  up again to be finished, or undone if the wave turned, only where the
-  wave will carry them through, and for the least time of a swing, before
-  it turns or stops again; otherwise the foot stays down and undoes the
-  swing with its neighbours once the wave comes back.
+  up again to be finished, or undone if the wave turned, except where the
+  wave would turn back before carrying them through, or before the least
+  time of a swing is up: then the foot stays down and undoes the swing
+  with its neighbours once the wave has turned.
 
 Contact is True in stance. The plan is vectorised over legs and steps
 forward event by event. A swinging foot also folds in towards its coxa
@@ -223,24 +221,6 @@ class _Plan:
         self.records = [(standing, np.full(n, clock.t[0] - 1.0), False, self.held[standing], self.held[standing],
                          W0[standing], W0[standing], self.t[standing], np.ones(n), np.zeros(n), np.ones(n))]
 
-    def _arc_of_place(self, legs: np.ndarray, t: np.ndarray, place: np.ndarray, t_land: np.ndarray) -> np.ndarray:
-        """Head arc length (n,) at which each leg's neutral foot is over its phase ``place`` (n,).
-
-        ``t`` (n,) is when the wave gets there (``WaveClock.time_reaching``).
-        Where it stops or turns back short of it, the rest is added at the
-        stride of the speed at ``t_land`` (n,), when the foot comes down: a
-        foothold set down as the body stops is as far on as its place in the
-        wave, as a walking foot's is, so neighbours keep their lag between
-        them (under the neutral feet at the stop they would stand a lag times
-        a stride nearer each other than when walking).
-        """
-        clock = self.clock
-        s = clock.arc_at(t)
-        known = np.isfinite(t)
-        short = np.zeros(len(legs))
-        short[known] = place[known] - clock.at_leg(t[known], legs[known])
-        return s + short * self.gait.stride_table(clock.at(t_land, clock.v) / self.BL)
-
     def _whole_swing(self, v: np.ndarray) -> np.ndarray:
         """How long (s) a whole swing takes at speed ``v`` (m/s), shape of ``v``."""
         gait = self.gait
@@ -363,7 +343,12 @@ class _Plan:
             r = np.flatnonzero(resumes)
             v = clock.at(te[r], clock.v)
             done = clock.first_reach(up[r], te[r], level[r], np.where(fwd[r], 1, -1), end[r])
-            out[r] = ~np.isfinite(done) | (clock.t[end[r]] < te[r] + _LEAST_SWING * self._whole_swing(v))
+            short = ~np.isfinite(done) | (clock.t[end[r]] < te[r] + _LEAST_SWING * self._whole_swing(v))
+            # where the wave stops instead, the swing is finished by its time, in the stop (a paused foot
+            # standing through a stop stands between its footholds, where a neighbour's may be)
+            after = clock.direction[np.minimum(end[r], len(clock.direction) - 1)]
+            turns = (end[r] < len(clock.direction)) & (after == -np.where(fwd[r], 1, -1))
+            out[r] = short & turns
         return out
 
     def land(self, legs: np.ndarray, way: np.ndarray, end: np.ndarray) -> None:
@@ -395,8 +380,7 @@ class _Plan:
         t_mid = tl.copy()  # when the wave is at the stance's middle
         if find.any():  # under the neutral foot at that middle
             t_mid[find] = clock.time_reaching(down[find], tl[find], bound[find], toward[find])
-            s_mid = self._arc_of_place(down[find], t_mid[find], bound[find], tl[find])
-            target[find] = self.hold(down[find], s_mid, t_mid[find])
+            target[find] = self.hold(down[find], clock.arc_at(t_mid[find]), t_mid[find])
         start = self.start[down]
         on_time = done >= 1.0 - 1e-6  # a wave-driven landing is on time (to rounding)
         spot = np.where(on_time[:, None], target, self._ground(start + done[:, None] * (target - start)))

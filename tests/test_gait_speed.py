@@ -14,6 +14,7 @@ import pytest
 
 from rig.binding import build_rig
 from rig.gait_analysis import measure_pose_cache, step_poses
+from rig.gait_report import leg_clearances
 from rig.params import CreatureParams, GaitParams, MotionParams
 from rig.walk import walk_gait
 from walk_checks import bone_change, pose_cache, slide, walk
@@ -163,3 +164,13 @@ def re_escape(text: str) -> str:
     import re
 
     return re.escape(text)
+
+
+@pytest.mark.parametrize("creature", [{"segments": 40, "length": 0.1}, {"segments": 20, "length": 0.05}])
+def test_neighbouring_legs_stay_apart_as_the_wave_stops_backs_up_and_turns_to_walk_on(creature):
+    """Paused swings are undone together as the wave turns (before, a paused foot held in the air
+    while its neighbours undid theirs under it: -0.25 mm and -0.2 mm here)."""
+    speed = [[0.0, 0.015], [1.0, 0.015], [1.4, 0.0], [2.0, 0.0], [2.4, -0.01], [3.2, -0.01], [3.6, 0.015]]
+    rig, w = walk(creature, {"path": STRAIGHT, "speed": speed}, fps=24.0, frames=(1, 96), quiet=True)
+    params = CreatureParams(**creature)
+    assert leg_clearances(rig, params, w.pose.world).min() >= 0.0
