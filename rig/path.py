@@ -362,12 +362,21 @@ class GroundPath:
             If a chord is not positive, or, on a closed path, no point of the
             loop lies that far from ``point(s)``.
         """
+        return self.chord_back_and_point(s, chord)[0]
+
+    def chord_back_and_point(self, s, chord, origin=None) -> tuple[np.ndarray, np.ndarray]:
+        """``chord_back`` and the point there, shapes (...) and (..., 3).
+
+        ``origin`` (..., 3), optional: ``point(s)``, where the caller has it
+        (a chain laid joint by joint: the last joint's point).
+        """
         s, chord = np.broadcast_arrays(np.asarray(s, dtype=float), np.asarray(chord, dtype=float))
         shape = s.shape
         s, chord = s.ravel(), chord.ravel()
         if not (chord > 0).all():
             raise ValueError(f"chord_back: chords must be positive, got {chord[~(chord > 0)][0]}")
-        origin = self._point_and_tangent(s)[0]
+        origin = self._point_and_tangent(s)[0] if origin is None else np.asarray(origin, float).reshape(-1, 3)
+        there = np.empty_like(origin)
         bend = 1.0 + chord * _CURVATURE_MARGIN / self._min_radius
         # Start one chord back: a point at arc distance sigma is at most sigma
         # away, so no crossing lies nearer, and on gentle curves this is
@@ -375,7 +384,7 @@ class GroundPath:
         sigma = chord.copy()
         todo = np.arange(len(s))
         for _ in range(_CHORD_MAX_STEPS):
-            step = self._safe_step_back(s[todo] - sigma[todo], origin[todo], chord[todo], bend[todo])
+            step, there[todo] = self._safe_step_back(s[todo] - sigma[todo], origin[todo], chord[todo], bend[todo])
             moving = step > 4 * np.finfo(float).eps * (np.abs(s[todo]) + sigma[todo])
             sigma[todo] += step
             todo = todo[moving]
@@ -386,9 +395,10 @@ class GroundPath:
                 )
             if not todo.size:
                 break
-        return (s - sigma).reshape(shape)
+        # the last step of each (at most a few ulps) is not re-evaluated: its point is that step's start
+        return (s - sigma).reshape(shape), there.reshape(shape + (3,))
 
-    def _safe_step_back(self, s, origin, chord, bend) -> np.ndarray:
+    def _safe_step_back(self, s, origin, chord, bend) -> tuple[np.ndarray, np.ndarray]:
         """Longest step back from ``s`` that cannot pass a point ``chord`` from ``origin``.
 
         Parameters
@@ -403,10 +413,11 @@ class GroundPath:
         -------
         step : array, shape (n,)
             Zero where ``point(s)`` is already ``chord`` (to ``_CHORD_TOLERANCE``) away.
+        point : array, shape (n, 3); ``point(s)``
         """
         p, t = self._point_and_tangent(s)
         offset = p - origin
         gap = chord**2 - np.einsum("ij,ij->i", offset, offset)
         rise = -2 * np.einsum("ij,ij->i", offset, t)
         step = 2 * gap / (rise + np.sqrt(rise**2 + 4 * bend * np.maximum(gap, 0.0)))
-        return np.where(gap > 2 * _CHORD_TOLERANCE * chord**2, step, 0.0)
+        return np.where(gap > 2 * _CHORD_TOLERANCE * chord**2, step, 0.0), p

@@ -36,11 +36,11 @@ def spine_on_path(path: GroundPath, s_head: np.ndarray, bones: np.ndarray, ride_
     world : array, shape (F, S, 4, 4); joint to world, +Z forward along the body
     """
     arc = np.empty((len(s_head), len(bones) + 1))
-    arc[:, 0] = s_head
-    for k, bone in enumerate(bones):
-        arc[:, k + 1] = path.chord_back(arc[:, k], bone)
-    points = path.point(arc) + ride_height * _UP
-    return arc, _chain_world(points)
+    points = np.empty(arc.shape + (3,))
+    arc[:, 0], points[:, 0] = s_head, path.point(s_head)
+    for k, bone in enumerate(bones):  # each joint from the last one's point
+        arc[:, k + 1], points[:, k + 1] = path.chord_back_and_point(arc[:, k], bone, points[:, k])
+    return arc, _chain_world(points + ride_height * _UP)
 
 
 def _chain_world(points: np.ndarray) -> np.ndarray:

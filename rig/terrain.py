@@ -170,6 +170,10 @@ class DrapedPath:
     def chord_back(self, s, chord):
         return self.inner.chord_back(np.asarray(s, float) - self.origin, chord) + self.origin
 
+    def chord_back_and_point(self, s, chord, origin=None):
+        back, point = self.inner.chord_back_and_point(np.asarray(s, float) - self.origin, chord, origin)
+        return back + self.origin, point
+
     def min_turn_radius(self) -> float:
         return self.inner.min_turn_radius()
 
