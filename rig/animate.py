@@ -62,7 +62,7 @@ def animate(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float
     if motion.blend is None:
         return posed
     numbers = np.arange(frames[0], frames[1] + 1)
-    return blend_poses(rig, walked.pose, posed, joint_weights(rig, motion.blend, numbers, fps))
+    return blend_poses(rig, walked.pose, posed, joint_weights(rig, motion.blend, numbers, fps), creature)
 
 
 @dataclass(frozen=True)
@@ -101,7 +101,7 @@ class Animation:
             return posed, overreach
         walk_pose = Pose(world=walked.world, contact=walked.contact, fps=self.fps, frame_start=first)
         weights = joint_weights(self.rig, self.motion.blend, np.arange(first, last + 1), self.fps)
-        return blend_poses(self.rig, walk_pose, posed, weights), overreach
+        return blend_poses(self.rig, walk_pose, posed, weights, self.creature), overreach
 
     def at_times(self, times: np.ndarray) -> np.ndarray:
         """World transforms (F, J, 4, 4) at any ``times`` (F,), seconds; only when :attr:`exact_in_time`."""
