@@ -255,3 +255,10 @@ def test_the_originals_are_read(originals):
     load_settings(originals["settings.yaml"])
     with contextlib.redirect_stdout(io.StringIO()):
         assert run_in_process(diff_cli.main, [str(originals["shot.0001.exr"])] * 2, 60).status == 0
+
+
+def test_a_single_array_is_not_a_pose_cache(tmp_path):
+    np.save(tmp_path / "p.npy", np.zeros(3))
+    (tmp_path / "p.npz").write_bytes((tmp_path / "p.npy").read_bytes())
+    with pytest.raises(PoseCacheError, match="a single array"):
+        read_pose_cache(tmp_path / "p.npz")

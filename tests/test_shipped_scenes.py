@@ -30,13 +30,7 @@ from rig.species import KneeRule
 from rig.tube_sizes import tube_sizes
 
 SCENES = sorted(Path(__file__).resolve().parents[1].glob("scenes/*.yaml"))
-NOT_YET = {  # (scene, check): what fails
-    ("millipede_stop_backup", "clearance"): "as the wave turns from backing to walking on, neighbours paused at "
-                                            "slightly different points of their swings undo them at different times; "
-                                            "legs 35 and 36 pass each other for 3 frames (-0.41 mm), 22 and 23 touch in one (-0.01 mm)",
-    ("centipede_strike", "knees"): "the master rig poses the legs while it strikes; the knee rule is the walking "
-                                   "rig's (knee 0.8 mm above the back)",
-}
+NOT_YET: dict[tuple[str, str], str] = {}  # (scene, check): what fails (none now)
 
 
 def _mark(scene: str, check: str):
@@ -104,3 +98,20 @@ def test_distal_joint_angles_change_by_5_degrees_over_a_walking_step(posed, name
             mine = (table.leg == leg) & walking
             if mine.any():
                 assert np.median(ranges[mine]) >= 5.0, (rig.names[rig.legs[leg, j]], np.median(ranges[mine]))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_camera_keeps_every_joint_in_frame(posed, name):
+    """What a viewer sees first: the whole creature, head to tail and antennae, on every frame."""
+    from render.frames.camera import camera_path
+    from render.frames.projection import project, views_of_path
+
+    shot, rig, pose = posed(name)
+    width, height = shot.render.resolution
+    camera = camera_path(shot.camera, pose.positions, rig.spine, pose.frames, pose.fps, rig.body_length,
+                         width / height)
+    views = views_of_path(camera.origins, camera.targets, shot.camera.fov, (width, height))
+    pixels = np.stack([project(pose.positions[f], view) for f, view in enumerate(views)])  # (F, J, 2)
+    assert np.isfinite(pixels).all()  # nothing behind the camera
+    assert pixels.min() >= 0.0
+    assert pixels[..., 0].max() <= width and pixels[..., 1].max() <= height

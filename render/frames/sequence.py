@@ -9,6 +9,12 @@ disk counts as done when it reads back whole, has every channel, the shot's
 resolution and the digest of the shot that made it (``myriapodShot``
 attribute); a rerun renders only the frames that are not done, ``force``
 renders them all. Temporary files of killed runs are removed at start.
+
+Runs that share ``output.dir`` cooperate (:mod:`render.frames.claims`): each
+frame is claimed before it is rendered, claimed frames are left to their
+claimant, claims of killed runs are taken over, and the pose cache is written
+by the run that finds every requested frame done (:func:`finish_sequence`),
+once: a cache newer than every frame is left alone.
 """
 
 from __future__ import annotations
@@ -27,7 +33,8 @@ from render.backend.renderer import FrameImages, Renderer, choose_variant
 from render.backend.scene import scene_dict
 from render.config.shot import PART_GROUPS, CameraMode, Shot
 from render.frames import cryptomatte, header
-from render.frames.camera import CameraPath, camera_path
+from render.frames.camera import CameraPath, camera_path, track_extremes
+from render.frames.claims import claim
 from render.frames.denoise import Denoiser
 from render.frames.exr import is_complete_exr, read_header, write_exr
 from render.frames.idpass import IdTables
@@ -35,11 +42,12 @@ from render.frames.motion_blur import MotionBlur, plan_motion_blur
 from render.frames.passes import render_frame
 from render.frames.progress import Progress
 from render.frames.projection import CameraView
+from render.frames.shot_poses import ShotPoses, frame_world, pose_chunks
 from render.geometry.exoskeleton import CreatureMesh, build_creature_mesh
-from rig.animate import animate
+from rig.animate import animate, plan_animation
 from rig.atomic_files import stale_temporaries
 from rig.binding import build_rig
-from rig.posecache import write_pose_cache
+from rig.posecache import write_pose_cache_chunks
 from rig.skeleton import Pose, Rig
 
 __all__ = [
@@ -53,7 +61,9 @@ __all__ = [
     "frame_attributes",
     "frame_channels",
     "frame_path",
+    "finish_sequence",
     "frames_done",
+    "is_up_to_date",
     "pixel_type",
     "plan_shot",
     "render_sequence",
@@ -111,11 +121,12 @@ class Plan:
     ----------
     shot : Shot
     rig : Rig
-    pose : Pose; one frame per frame number of the shot
+    pose : ShotPoses (or a Pose); one frame per frame number of the shot, posed on demand
     mesh : CreatureMesh; rest pose
     camera : CameraPath; one entry per frame of ``pose``
     blur : MotionBlur or None; the time samples of every frame (None: no motion blur);
         its poses come from the rig, so a plan given another ``pose`` should drop it
+    bounds : array, shape (2, 3), optional; corners of all joints over the shot (None: from ``pose``)
     """
 
     shot: Shot
@@ -124,6 +135,7 @@ class Plan:
     mesh: CreatureMesh
     camera: CameraPath
     blur: MotionBlur | None = None
+    bounds: np.ndarray | None = None
 
     @property
     def frames(self) -> np.ndarray:
@@ -142,10 +154,16 @@ class SequenceReport:
     stages : dict of str to list of float; seconds per rendered frame per stage
     first_frame_s : float; from the start of the run to the first frame on disk
     variant : str
+    elsewhere : list of int; frames another live run had claimed, left to it
+    taken_over : list of int; frames whose stale claim (a killed run's) this run took over
+    finished : bool; every requested frame is done and this run finished the shot (:func:`finish_sequence`)
     """
 
     rendered: list = field(default_factory=list)
     skipped: list = field(default_factory=list)
+    elsewhere: list = field(default_factory=list)
+    taken_over: list = field(default_factory=list)
+    finished: bool = False
     paths: list = field(default_factory=list)
     stages: dict = field(default_factory=lambda: {s: [] for s in STAGES})
     first_frame_s: float = 0.0
@@ -179,23 +197,35 @@ def frame_path(shot: Shot, frame: int) -> Path:
     return Path(shot.output.dir) / f"{shot.output.name}.{frame:04d}.exr"
 
 
-def _pose_for(shot: Shot, rig: Rig) -> Pose:
-    """The walk over ``render.frames``, or for a turntable the held pose it orbits."""
+def _pose_for(shot: Shot, rig: Rig) -> ShotPoses:
+    """The walk over ``render.frames`` (planned, posed on demand), or for a turntable the held pose it orbits."""
     first, last = shot.render.frames
     fps = shot.render.fps
     if shot.camera.mode is not CameraMode.TURNTABLE:
-        return animate(rig, shot.creature, shot.motion, fps, (first, last))
-    n = last - first + 1
+        return ShotPoses(plan_animation(rig, shot.creature, shot.motion, fps, (first, last)), (first, last), fps)
     if shot.camera.pose_frame is None:
-        return Pose.rest(rig, n, fps=fps, frame_start=first)
+        return ShotPoses(None, (first, last), fps, held=Pose.rest(rig, 1, fps=fps, frame_start=first))
     held = animate(rig, shot.creature, shot.motion, fps, (shot.camera.pose_frame, shot.camera.pose_frame))
-    world = np.broadcast_to(held.world[:1], (n,) + held.world.shape[1:]).copy()
-    contact = np.broadcast_to(held.contact[:1], (n,) + held.contact.shape[1:]).copy()
-    return Pose(world=world, contact=contact, fps=fps, frame_start=first)
+    return ShotPoses(None, (first, last), fps, held=held)
+
+
+def _pose_summary(shot: Shot, rig: Rig, pose: Pose | ShotPoses) -> tuple[np.ndarray, np.ndarray]:
+    """What the camera and the scene need of the whole shot, a chunk at a time: per frame the body centre
+    (mean of the spine joints), the corners of all joints and the joints that decide the track camera's
+    distance (:func:`render.frames.camera.track_extremes`), shape (F, 7, 3); and the first frame's joints (J, 3)."""
+    width, height = shot.render.resolution
+    parts = []
+    for chunk in pose_chunks(pose):
+        points = chunk.world[..., :3, 3]
+        extremes = track_extremes(points, shot.camera.fov, width / height)
+        parts.append(np.concatenate([np.stack([points[:, rig.spine].mean(axis=1), points.min(1), points.max(1)],
+                                              axis=1), extremes], axis=1))
+    return np.concatenate(parts), frame_world(pose, 0)[:, :3, 3]
 
 
 def plan_shot(shot: Shot) -> Plan:
-    """Build rig, pose, rest mesh and camera path of ``shot``.
+    """Build rig, pose plan, rest mesh and camera path of ``shot``; the shot's pose is posed in chunks,
+    never held whole.
 
     Raises
     ------
@@ -206,16 +236,21 @@ def plan_shot(shot: Shot) -> Plan:
     pose = _pose_for(shot, rig)
     mesh = build_creature_mesh(rig, shot.creature, detail=shot.render.detail)
     width, height = shot.render.resolution
-    camera = camera_path(
-        shot.camera, pose.positions, rig.spine, pose.frames, pose.fps, rig.body_length, width / height
-    )
+    summary, first = _pose_summary(shot, rig, pose)
+    # the summary's first point is the body centre: centres, bounds, the track distance and the orbit's
+    # subject are those of all joints
+    camera = camera_path(shot.camera, summary, np.array([0]), pose.frames, pose.fps, rig.body_length,
+                         width / height, subject=first if shot.camera.mode is CameraMode.TURNTABLE else None)
     blur = plan_motion_blur(shot, rig, pose, camera)
-    return Plan(shot=shot, rig=rig, pose=pose, mesh=mesh, camera=camera, blur=blur)
+    bounds = np.stack([summary.reshape(-1, 3).min(0), summary.reshape(-1, 3).max(0)])
+    return Plan(shot=shot, rig=rig, pose=pose, mesh=mesh, camera=camera, blur=blur, bounds=bounds)
 
 
 def _walk_bounds(plan: Plan) -> np.ndarray:
     """Corners of all joints over the shot, shape (2, 3)."""
-    points = plan.pose.positions.reshape(-1, 3)
+    if plan.bounds is not None:
+        return plan.bounds
+    points = _pose_summary(plan.shot, plan.rig, plan.pose)[0].reshape(-1, 3)
     return np.stack([points.min(0), points.max(0)])
 
 
@@ -315,10 +350,10 @@ def _remove_stale_temporaries(shot: Shot) -> None:
 
 
 def start_sequence(plan: Plan, frames: Sequence[int] | None, force: bool) -> tuple[SequenceReport, list[int]]:
-    """What every renderer of a shot does first: check the frames, clean up, write the pose cache.
+    """What every renderer of a shot does first: check the frames, clean up.
 
-    Makes ``output.dir``, removes killed runs' temporaries, finds the frames
-    already finished (unless ``force``) and writes the pose cache of a walk.
+    Makes ``output.dir``, removes killed runs' temporaries and finds the frames
+    already finished (unless ``force``).
 
     Returns
     -------
@@ -342,9 +377,42 @@ def start_sequence(plan: Plan, frames: Sequence[int] | None, force: bool) -> tup
     report = SequenceReport(paths=[frame_path(shot, f) for f in frames])
     report.skipped = [] if force else frames_done(shot, frames)
     todo = [f for f in frames if f not in set(report.skipped)]
-    if shot.output.pose_cache and shot.camera.mode is not CameraMode.TURNTABLE:
-        write_pose_cache(out_dir / f"{shot.output.name}.pose.npz", plan.rig, plan.pose)
     return report, todo
+
+
+def is_up_to_date(path: Path, frames: Sequence[Path]) -> bool:
+    """Whether the file ``path`` exists and is no older than any of the files ``frames``."""
+    try:
+        made = path.stat().st_mtime_ns
+        return all(made >= Path(f).stat().st_mtime_ns for f in frames)
+    except FileNotFoundError:
+        return False
+
+
+def finish_sequence(plan: Plan, report: SequenceReport) -> bool:
+    """Whether this run finishes the shot: every frame of ``report.paths`` is done and this
+    run holds the shot's finishing claim; it then writes the pose cache of a walk unless it is up to date.
+
+    Callers that write films do so when this returns True (and release nothing: the claim is gone
+    when this returns).
+    """
+    shot = plan.shot
+    frames = [int(f) for f in plan.frames if frame_path(shot, int(f)) in set(report.paths)]
+    if len(frames_done(shot, frames)) < len(report.paths):
+        return False
+    out_dir = Path(shot.output.dir)
+    mine, _ = claim(out_dir / f"{shot.output.name}.finish")
+    if mine is None:
+        return False
+    try:
+        cache = out_dir / f"{shot.output.name}.pose.npz"
+        if shot.output.pose_cache and shot.camera.mode is not CameraMode.TURNTABLE \
+                and not is_up_to_date(cache, report.paths):
+            write_pose_cache_chunks(cache, plan.rig, pose_chunks(plan.pose), len(plan.frames), plan.pose.fps,
+                                    int(plan.frames[0]))
+    finally:
+        mine.release()
+    return True
 
 
 def _per_frame(plan: Plan, frame: int) -> dict:
@@ -364,8 +432,9 @@ def render_sequence(
     force: bool = False,
     variant: str | None = None,
     progress: Progress | None | bool = True,
+    finish: bool = True,
 ) -> SequenceReport:
-    """Render ``frames`` of a planned shot to EXR files, skipping finished ones.
+    """Render ``frames`` of a planned shot to EXR files, skipping finished ones and ones other runs claimed.
 
     Parameters
     ----------
@@ -378,6 +447,8 @@ def render_sequence(
         Overrides ``render.variant``.
     progress : Progress, bool
         True: a :class:`Progress` on stderr; False or None: silent.
+    finish : bool
+        Call :func:`finish_sequence` at the end (farm workers rendering a part leave it to the client).
 
     Returns
     -------
@@ -390,11 +461,13 @@ def render_sequence(
     BackendError
         If the variant cannot run here.
     """
-    start = time.perf_counter()
+    start, began_ns = time.perf_counter(), time.time_ns()
     shot = plan.shot
     report, todo = start_sequence(plan, frames, force)
     report.variant = choose_variant(variant or shot.render.variant)
     if not todo:
+        if finish:
+            report.finished = finish_sequence(plan, report)
         return report
 
     scene = scene_dict(shot, plan.mesh.parts, _walk_bounds(plan))
@@ -403,11 +476,26 @@ def render_sequence(
     bar = Progress(len(todo)) if progress is True else (progress or None)
     tables = IdTables.from_rig(plan.rig)
     attributes = frame_attributes(plan, tables, report.variant)
+    digest = shot_digest(shot)
     for frame in todo:
         t0 = time.perf_counter()
-        images = render_frame(renderer, plan, frame, denoiser, tables)
-        t1 = time.perf_counter()
-        write_exr(frame_path(shot, frame), exr_channels(images), attributes={**attributes, **_per_frame(plan, frame)})
+        path = frame_path(shot, frame)
+        mine, stale = claim(path)
+        if mine is None:
+            report.elsewhere.append(frame)
+            continue
+        try:
+            if stale is not None:
+                report.taken_over.append(frame)
+            # finished by another run since start_sequence (with force: re-rendered by a run since this one began)
+            if _is_done(path, shot, digest) and (not force or path.stat().st_mtime_ns >= began_ns):
+                report.skipped.append(frame)
+                continue
+            images = render_frame(renderer, plan, frame, denoiser, tables)
+            t1 = time.perf_counter()
+            write_exr(path, exr_channels(images), attributes={**attributes, **_per_frame(plan, frame)})
+        finally:
+            mine.release()
         timings = dict(images.timings, write=time.perf_counter() - t1)
         for stage in STAGES:
             report.stages[stage].append(timings[stage])
@@ -418,4 +506,6 @@ def render_sequence(
             bar.frame_done(frame, time.perf_counter() - t0)
     if bar:
         bar.finish()
+    if finish:
+        report.finished = finish_sequence(plan, report)
     return report
