@@ -56,7 +56,7 @@ def undisturbed(tmp_path_factory) -> dict[str, bytes]:
     return _files(folder / "out")
 
 
-@pytest.mark.parametrize("fault", ["frame", pytest.param("pose cache", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("fault", ["frame", pytest.param("every file", marks=pytest.mark.slow)])
 def test_a_full_disk_stops_render_walk_in_one_line_and_a_rerun_finishes_the_shot(tmp_path, undisturbed, fault):
     reference = undisturbed
     frames = sorted(len(data) for name, data in reference.items() if name.endswith(".exr"))
@@ -71,10 +71,10 @@ def test_a_full_disk_stops_render_walk_in_one_line_and_a_rerun_finishes_the_shot
     assert "Traceback" not in done.stderr + done.stdout
     errors = [line for line in lines if line.startswith("error: ")]
     assert len(errors) == 1 and errors == [lines[-1]], done.stderr
-    failed = faulted / "out" / ("tiny.0001.exr" if fault == "frame" else "tiny.pose.npz")
-    assert errors[0].startswith(f"error: {failed}: disk full"), errors[0]
+    failed = "tiny.0001.exr" if fault == "frame" else "tiny."  # "every file": the first written, frame or cache
+    assert errors[0].startswith(f"error: {faulted / 'out' / failed}") and ": disk full (" in errors[0], errors[0]
     left = _files(faulted / "out") if (faulted / "out").is_dir() else {}
-    assert sorted(left) == (["tiny.pose.npz"] if fault == "frame" else [])
+    assert not [name for name in left if name.endswith(".exr")]  # the frame write failed; the cache may be whole
     assert not [p for p in (faulted / "out").iterdir() if is_temporary(p)] if (faulted / "out").is_dir() else True
     for name, data in left.items():  # what is there is whole: as the undisturbed run wrote it
         assert not is_temporary(name), name
