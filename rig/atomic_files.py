@@ -110,7 +110,8 @@ def atomic_path(path: str | os.PathLike, *, make_parents: bool = True) -> Iterat
         os.replace(tmp, final)
     except BaseException as err:
         _remove(tmp)
-        if isinstance(err, OSError) and (err.filename is None or err.filename == str(tmp)):
+        # only on a real OS error (errno, strerror): a plain OSError("...") prints its filename in place of its words
+        if isinstance(err, OSError) and err.strerror is not None and err.filename in (None, str(tmp)):
             err.filename = str(final)  # the user's name for the file, not the vanished temporary's
         raise
     _fsync_folder(final.parent)

@@ -1,7 +1,7 @@
 """Projection through a shot's camera, automatic silhouettes and the side-by-side footfall diagram, on renders.
 
 One fixed top-view render of the tiny millipede crossing its frame fast
-(1024x128, 4 spp, 24 frames: the body walks more than twice its length, so
+(1024x128, 16 spp, 24 frames: the body walks more than twice its length, so
 the temporal median sees the empty ground everywhere), with the default sun
 and its cast shadow.
 """
@@ -24,7 +24,7 @@ from rig.posecache import read_pose_cache
 @pytest.fixture(scope="module")
 def crossing(tmp_path_factory):
     out = tmp_path_factory.mktemp("crossing")
-    shot = top_shot(out, "cross", speed=0.13, fps=24, frames=24, resolution=(1024, 128), spp=4)
+    shot = top_shot(out, "cross", speed=0.13, fps=24, frames=24, resolution=(1024, 128), spp=16)
     report = render_shot(shot, progress=False, preview=False)
     frames = [read_exr(p) for p in report.paths]
     return shot, frames, read_pose_cache(out / "cross.pose.npz")

@@ -3,7 +3,9 @@
 :func:`auto_masks` estimates the empty scene as the per-pixel temporal median
 of the clip (so the animal must uncover each pixel for more than half of the
 frames: walking across more than twice its length; hand masks, ``--mask DIR``,
-remain for footage where it does not), subtracts it, drops cast shadows (a
+remain for footage where it does not), subtracts it, keeps pixels changed at least half as much as their most
+changed neighbour (a half-maximum edge, the pixel-centre rule of a rendered
+or hand-drawn mask), drops cast shadows (a
 pixel darker than the background by a factor in a band, and bluer: lit by sky
 alone; OpenCV's MOG2 uses the same darker-but-same-colour test), cleans the
 result with OpenCV morphology (a closing joins legs to the body, holes are
@@ -56,7 +58,10 @@ def foreground(frame: np.ndarray, scene: np.ndarray, params: SilhouetteParams = 
     image = np.asarray(frame, np.float32) + 1.0
     scene = np.asarray(scene, np.float32) + 1.0
     norm = np.linalg.norm(scene, axis=-1)
-    changed = np.linalg.norm(image - scene, axis=-1) / norm > params.threshold
+    change = np.linalg.norm(image - scene, axis=-1) / norm
+    # half-maximum edge: a pixel changed less than half as much as its most changed neighbour is
+    # mostly ground (an edge pixel the animal only grazes), as a pixel-centre silhouette has it
+    changed = (change > params.threshold) & (change >= 0.5 * cv2.dilate(change, np.ones((3, 3), np.uint8)))
     if params.shadows:
         brightness = (image * scene).sum(axis=-1) / norm**2
         low, high = params.shadow_darkness
