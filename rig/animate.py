@@ -30,7 +30,7 @@ from .keys import RigKeys
 from .master import MasterRig
 from .params import CreatureParams, MasterAnchor, MotionParams
 from .skeleton import Pose, Rig, Side
-from .walk import OutOfReach, WalkPlan, frame_times, plan_walk, walk, walk_at
+from .walk import OutOfReach, WalkPlan, frame_times, plan_walk, walk_at
 
 __all__ = ["CHUNK_FRAMES", "Animation", "animate", "animate_chunks", "animation_chunks", "plan_animation"]
 
@@ -47,22 +47,9 @@ def animate(rig: Rig, creature: CreatureParams, motion: MotionParams, fps: float
         ``motion.blend`` without ``motion.master``, or any error of the rig
         that drives the pose.
     """
-    if motion.master is None and motion.blend is None:
-        return walk(rig, creature, motion, fps, frames).pose
-    if motion.master is None:
-        raise RigInputError(("motion", "blend"), "blending needs a master rig: add motion.master")
-    master = MasterRig.from_params(rig, creature, motion.master)
-    keys = RigKeys.from_params(master.controls, motion.master.keys, fps)
-    if motion.master.mirror is not None:
-        keys = keys.mirrored(Side.LEFT if motion.master.mirror == "left" else Side.RIGHT)
-    on_walk = motion.master.anchor is MasterAnchor.WALK
-    walked = walk(rig, creature, motion, fps, frames) if motion.blend or on_walk else None
-    anchor = walked.pose.world[:, np.flatnonzero(rig.parents < 0)[0]] if on_walk else None
-    posed = master.pose(keys, frames, fps, anchor)
-    if motion.blend is None:
-        return posed
-    numbers = np.arange(frames[0], frames[1] + 1)
-    return blend_poses(rig, walked.pose, posed, joint_weights(rig, motion.blend, numbers, fps), creature)
+    first, last = frames
+    (pose,) = animation_chunks(plan_animation(rig, creature, motion, fps, frames), chunk=last - first + 1)
+    return pose
 
 
 @dataclass(frozen=True)
