@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from render.cli.common import EXIT_IO_ERROR, io_error_line, run_cli
+from render.cli.common import EXIT_IO_ERROR, EXIT_OUT_OF_MEMORY, io_error_line, run_cli
 from rig.atomic_files import atomic_path, is_temporary, write_bytes
 from tiny_shots import write_tiny_config
 
@@ -119,6 +119,18 @@ def test_io_faults_are_one_line_with_the_path_and_the_cause(capsys, code, words)
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("error: out/shot.0001.exr: ") and words in err, err
     assert err == f"error: {io_error_line(OSError(code, os.strerror(code), 'out/shot.0001.exr'))}\n"
+
+
+def test_running_out_of_memory_is_one_line_and_its_own_status(capsys):
+    def main(argv):
+        raise MemoryError("Unable to allocate 4.2 GiB for an array with shape (2400, 3004, 4, 4)")
+
+    assert run_cli(main, []) == EXIT_OUT_OF_MEMORY
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: out of memory: Unable to allocate 4.2 GiB"), err
+    assert len({EXIT_OUT_OF_MEMORY, EXIT_IO_ERROR, 2, 1, 0}) == 5  # a status of its own
+    with pytest.raises(MemoryError):
+        run_cli(main, ["--debug"])
 
 
 def test_debug_shows_the_traceback_of_an_io_fault():

@@ -36,6 +36,7 @@ __all__ = [
     "EXIT_INTERRUPTED",
     "EXIT_IO_ERROR",
     "EXIT_LOCKED",
+    "EXIT_OUT_OF_MEMORY",
     "EXIT_USAGE",
     "UsageError",
     "io_error_line",
@@ -52,6 +53,8 @@ EXIT_USAGE = 64
 """``EX_USAGE`` of sysexits.h: ``render-diff``'s bad-input status (its 2 is an image failure)."""
 EXIT_IO_ERROR = 74
 """``EX_IOERR``: a file could not be read or written (disk full, permission denied, read-only folder)."""
+EXIT_OUT_OF_MEMORY = 71
+"""``EX_OSERR``: the machine ran out of memory part way (the shot passed the up-front estimate)."""
 EXIT_LOCKED = 75
 """``EX_TEMPFAIL``: another run holds the lock on this output; try again later."""
 EXIT_INTERRUPTED = 130
@@ -151,7 +154,9 @@ def run_cli(
     ``error: <one line>`` and give ``bad_input_status`` (re-raised with
     ``--debug``); an OSError (disk full, permission denied, read-only or
     missing folder) prints ``error: <path>: <cause>`` and gives
-    :data:`EXIT_IO_ERROR`; Ctrl-C prints ``interrupted`` and gives 130.
+    :data:`EXIT_IO_ERROR`; a MemoryError prints one line with what to try and
+    gives :data:`EXIT_OUT_OF_MEMORY`; Ctrl-C prints ``interrupted`` and gives 130.
+    Finished frames and files stay (every writer is atomic), so a rerun resumes.
     """
     args = sys.argv[1:] if argv is None else list(argv)
     try:
@@ -169,6 +174,14 @@ def run_cli(
             raise
         print("error: " + io_error_line(err), file=sys.stderr)
         return EXIT_IO_ERROR
+    except MemoryError as err:
+        if _DEBUG in args:
+            raise
+        detail = " ".join(str(err).split())
+        print(f"error: out of memory{': ' + detail if detail else ''}; finished frames are kept: rerun with "
+              "fewer frames (--frames), a smaller render.resolution or fewer other programs running",
+              file=sys.stderr)
+        return EXIT_OUT_OF_MEMORY
     return 0 if status is None else int(status)
 
 
