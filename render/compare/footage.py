@@ -24,7 +24,7 @@ import numpy as np
 from render.compare.silhouettes import scene_change
 from render.errors import InputError
 
-__all__ = ["MOVING_CAMERA", "FootageError", "check_fixed_camera", "read_masks", "read_video"]
+__all__ = ["MOVING_CAMERA", "FootageError", "check_fixed_camera", "footage_frame_rate", "read_masks", "read_video"]
 
 MOVING_CAMERA = 0.15
 """Share of the frame away from the animal that may differ from the scene's median (noise, flicker, the
@@ -33,6 +33,23 @@ animal's shadow and, where it does not walk off its length, its own old places).
 
 class FootageError(InputError):
     """Footage or masks that cannot be used; the message names the file."""
+
+
+def _open_video(path: Path):
+    """``imageio_ffmpeg``'s frame reader of ``path`` and the video's header (its first item).
+
+    Raises
+    ------
+    FootageError
+        If the file is missing or not a video.
+    """
+    if not path.is_file():
+        raise FootageError(f"{path}: no such file")
+    try:
+        reader = imageio_ffmpeg.read_frames(str(path))
+        return reader, next(reader)
+    except (OSError, RuntimeError, StopIteration) as err:
+        raise FootageError(f"{path}: cannot read as a video ({' '.join(str(err).split())[:120]})") from None
 
 
 def read_video(path: str | os.PathLike) -> tuple[np.ndarray, float]:
@@ -49,18 +66,31 @@ def read_video(path: str | os.PathLike) -> tuple[np.ndarray, float]:
         If the file is missing, not a video, or has no frames.
     """
     path = Path(path)
-    if not path.is_file():
-        raise FootageError(f"{path}: no such file")
+    reader, meta = _open_video(path)
     try:
-        reader = imageio_ffmpeg.read_frames(str(path))
-        meta = next(reader)
         width, height = meta["size"]
         frames = [np.frombuffer(b, np.uint8).reshape(height, width, 3) for b in reader]
-    except (OSError, RuntimeError, StopIteration, KeyError) as err:
+    except (OSError, RuntimeError, KeyError) as err:
         raise FootageError(f"{path}: cannot read as a video ({' '.join(str(err).split())[:120]})") from None
     if not frames or not meta.get("fps"):
         raise FootageError(f"{path}: no frames or no frame rate")
     return np.stack(frames), float(meta["fps"])
+
+
+def footage_frame_rate(path: str | os.PathLike) -> float:
+    """A video's frame rate from its header, no frame decoded (a long clip need not fit in memory).
+
+    Raises
+    ------
+    FootageError
+        If the file is missing, not a video, or has no frame rate.
+    """
+    path = Path(path)
+    reader, meta = _open_video(path)
+    reader.close()
+    if not meta.get("fps"):
+        raise FootageError(f"{path}: no frame rate")
+    return float(meta["fps"])
 
 
 def read_masks(folder: str | os.PathLike) -> np.ndarray:

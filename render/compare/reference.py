@@ -11,15 +11,12 @@ planted tips drift, :func:`render.compare.footage_gait.stance_drift`).
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
-from pathlib import Path
 
-import imageio_ffmpeg
 import numpy as np
 
 from render.compare.bodyparts import LegTracks, check_legs_exist, map_parts
-from render.compare.footage import FootageError, read_masks
+from render.compare.footage import FootageError, footage_frame_rate, read_masks
 from render.compare.footage_gait import FootageGait, measure_footage, stance_drift
 from render.compare.scale import Scale, View, ground_from_image, head_tail_length_px, image_scale
 from render.compare.settings import CompareSettings, load_settings
@@ -130,28 +127,6 @@ def measure_footage_gait(footage: str, tracks: str, scale_options: ScaleOptions,
     """
     return measure_reference(None, footage_frame_rate(footage), None, tracks, scale_options, load_settings(settings),
                              [("the render's creature", np.asarray(leg_side))])
-
-
-def footage_frame_rate(path: str | os.PathLike) -> float:
-    """A video's frame rate from its header, no frame decoded (a long clip need not fit in memory).
-
-    Raises
-    ------
-    FootageError
-        If the file is missing, not a video, or has no frame rate.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise FootageError(f"{path}: no such file")
-    try:
-        reader = imageio_ffmpeg.read_frames(str(path))
-        meta = next(reader)
-        reader.close()
-    except (OSError, RuntimeError, StopIteration) as err:
-        raise FootageError(f"{path}: cannot read as a video ({' '.join(str(err).split())[:120]})") from None
-    if not meta.get("fps"):
-        raise FootageError(f"{path}: no frame rate")
-    return float(meta["fps"])
 
 
 def _footage_gait(legs: LegTracks, path: str, fps: float, scale: Scale | None, view: View, body_m: float,
