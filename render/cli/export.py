@@ -89,7 +89,7 @@ def main(argv=None) -> int:
             return 0
         if out.suffix.lower() == ".npz":  # posed and written a chunk of frames at a time
             first, last = shot.render.frames
-            refused = _pose_cache_refusal(out, rig, last - first + 1)
+            refused = preflight.check_pose_cache(out, last - first + 1, rig.n_joints)
             if refused is not None:
                 print(f"error: {refused[1]}", file=sys.stderr)
                 return EXIT_IO_ERROR if refused[0] == "disk" else EXIT_BAD_INPUT
@@ -110,18 +110,6 @@ def main(argv=None) -> int:
         write_text(out, gait_csv(rows))
         print(f"wrote {out}: {len(rows)} steps of {len(rig.legs)} legs over {pose.n_frames} frames")
         return 0
-
-
-def _pose_cache_refusal(out: Path, rig: Rig, n_frames: int) -> tuple[str, str] | None:
-    """``(kind, message)`` when the pose cache of ``n_frames`` will not fit memory or disk (:mod:`render.frames.preflight`)."""
-    what = f"render.frames ({n_frames} frames of {rig.n_joints} joints)"
-    memory = preflight.memory_need(n_frames, rig.n_joints, (0, 0), 0, 0.0, 0)
-    message = preflight.refusal(what, memory, preflight.available_memory(), "this machine's available memory")
-    if message:
-        return "memory", message
-    disk = preflight.disk_need(0, 0, n_frames, rig.n_joints, True)
-    message = preflight.refusal(what, disk, preflight.free_disk(out.parent), f"the disk of {str(out.parent)!r}")
-    return ("disk", message) if message else None
 
 
 def gait_csv(rows: list[list]) -> str:

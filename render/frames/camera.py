@@ -181,6 +181,16 @@ def track_camera(centres: np.ndarray, offset: np.ndarray, sigma: float) -> Camer
     return CameraPath(targets + np.asarray(offset, dtype=float), targets)
 
 
+def _track_axes(direction: np.ndarray, fov_x: float, margin: float):
+    """The track camera's forward, right and up axes (each (3,)) looking against ``direction`` (up +Y),
+    and the tangent of its half field of view that keeps ``margin``."""
+    forward = -np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    right = np.cross(forward, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    return forward, right, up, math.tan(math.radians(fov_x) / 2) / margin
+
+
 def track_distance(
     positions: np.ndarray, targets: np.ndarray, direction: np.ndarray, fov_x: float, aspect: float,
     margin: float = _MARGIN,
@@ -206,11 +216,7 @@ def track_distance(
     float
         Metres from the target.
     """
-    forward = -np.asarray(direction, dtype=float)
-    right = np.cross(forward, [0.0, 1.0, 0.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
-    tan_x = math.tan(math.radians(fov_x) / 2) / margin
+    forward, right, up, tan_x = _track_axes(direction, fov_x, margin)
     tan_y = tan_x / aspect
     rel = np.asarray(positions, dtype=float) - np.asarray(targets, dtype=float)[:, None]
     # in frame when |rel.right| <= (d + rel.forward) tan_x, and the same with up, tan_y
@@ -227,11 +233,7 @@ def track_extremes(positions: np.ndarray, fov_x: float, aspect: float, direction
     points that maximise each on a frame give that frame's need, so a
     per-frame summary that keeps them gives the same distance.
     """
-    forward = -np.asarray(direction, dtype=float) / np.linalg.norm(direction)
-    right = np.cross(forward, [0.0, 1.0, 0.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
-    tan_x = math.tan(math.radians(fov_x) / 2) / margin
+    forward, right, up, tan_x = _track_axes(direction, fov_x, margin)
     edges = np.stack([right / tan_x - forward, -right / tan_x - forward, up * aspect / tan_x - forward,
                       -up * aspect / tan_x - forward])  # (4, 3)
     best = np.argmax(np.asarray(positions) @ edges.T, axis=1)  # (F, 4)

@@ -28,7 +28,7 @@ import numpy as np
 
 from rig.animate import CHUNK_FRAMES
 
-__all__ = ["Need", "available_memory", "disk_need", "free_disk", "memory_need", "refusal"]
+__all__ = ["Need", "available_memory", "check_pose_cache", "check_render", "disk_need", "free_disk", "memory_need", "refusal"]
 
 PROCESS_BYTES = 450 * 2**20
 """The render process before any shot: Python, numpy, Mitsuba's LLVM back end (bench/memory.py: about 330 MB)."""
@@ -133,11 +133,24 @@ def check_render(plan, frames: list[int] | None = None) -> tuple[str, str] | Non
            f"{shot.render.resolution[1]}, {rig.n_joints} joints)"
     memory = memory_need(len(plan.frames), rig.n_joints, tuple(shot.render.resolution), plan.mesh.n_triangles,
                          shot.render.shutter, POSE_BUDGET)
-    message = refusal(what, memory, available_memory(), "this machine's available memory")
-    if message:
-        return "memory", message
     todo = sum(not frame_path(shot, f).exists() for f in every)
     raw = frame_raw_bytes(tuple(shot.render.resolution), [pixel_type(c).itemsize for c in frame_channels(shot)])
     disk = disk_need(todo, raw, len(plan.frames), rig.n_joints, shot.output.pose_cache)
-    message = refusal(what, disk, free_disk(shot.output.dir), f"the disk of output.dir {shot.output.dir!r}")
+    return _first_refusal(what, memory, disk, shot.output.dir, f"the disk of output.dir {shot.output.dir!r}")
+
+
+def check_pose_cache(out: str | Path, n_frames: int, n_joints: int) -> tuple[str, str] | None:
+    """Refuse a pose cache ``out`` of ``n_frames`` x ``n_joints`` that will not fit: as :func:`check_render`."""
+    folder = Path(out).parent
+    return _first_refusal(f"render.frames ({n_frames} frames of {n_joints} joints)",
+                          memory_need(n_frames, n_joints, (0, 0), 0, 0.0, 0),
+                          disk_need(0, 0, n_frames, n_joints, True), folder, f"the disk of {str(folder)!r}")
+
+
+def _first_refusal(what: str, memory: Need, disk: Need, folder: str | Path, where: str) -> tuple[str, str] | None:
+    """``("memory" | "disk", message)`` for the first need the machine cannot meet, memory first; else None."""
+    message = refusal(what, memory, available_memory(), "this machine's available memory")
+    if message:
+        return "memory", message
+    message = refusal(what, disk, free_disk(folder), where)
     return ("disk", message) if message else None
