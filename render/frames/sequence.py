@@ -397,7 +397,8 @@ def finish_sequence(plan: Plan, report: SequenceReport) -> bool:
     when this returns).
     """
     shot = plan.shot
-    frames = [int(f) for f in plan.frames if frame_path(shot, int(f)) in set(report.paths)]
+    wanted = set(report.paths)
+    frames = [int(f) for f in plan.frames if frame_path(shot, int(f)) in wanted]
     if len(frames_done(shot, frames)) < len(report.paths):
         return False
     out_dir = Path(shot.output.dir)
