@@ -15,8 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from render.backend.renderer import Renderer, choose_variant
-from render.backend.scene import mesh_key, scene_dict
-from render.frames.denoise import Denoiser
+from render.backend.scene import GUIDE_SPP, mesh_key, scene_dict
+from render.frames.denoise import Denoiser, shading_guide
+from render.frames.passes import denoisable_beauty
 from render.frames.sequence import Plan
 from render.geometry.skinning import pose_part, skin_matrices
 
@@ -78,7 +79,7 @@ class BeautyFrame:
         self._renderer = Renderer(inputs.scene, spp=1, aov_spp=aov_spp)
         self._denoiser = Denoiser()
 
-    def render(self, spp: int, seed: int, denoise: bool = False, guides: str = "guide") -> tuple[np.ndarray, float]:
+    def render(self, spp: int, seed: int, denoise: bool = False, guides: str = "demodulated") -> tuple[np.ndarray, float]:
         """Beauty pass of the frame, denoised with OIDN when asked.
 
         The meshes are written again before every render, so that the time
@@ -87,30 +88,40 @@ class BeautyFrame:
         Parameters
         ----------
         spp, seed : int
-        denoise : bool; also render the guide pass (albedo, normals) and run
+        denoise : bool; also render the guide passes (albedo, normals, sunlight) and run
             :class:`render.frames.denoise.Denoiser` on the beauty, as
             ``render.denoise: oidn`` does
-        guides : ``"guide"`` (the guide pass, as frames are denoised) or
-            ``"aov"`` (the AOV pass's regular strata, as frames were before)
+        guides : ``"demodulated"`` (the beauty divided by its samples' own
+            albedo, guided by the guide pass: as frames are denoised),
+            ``"guide"`` (the beauty itself, guided by the guide pass) or
+            ``"aov"`` (the beauty itself, guided by the AOV pass's regular strata)
 
         Returns
         -------
         rgb : array of float32, shape (H, W, 3); linear
-        seconds : float; scene update plus beauty render, plus the AOV pass and
-            the denoiser when denoising (never the id pass)
+        seconds : float; scene update plus beauty render, plus the guide and
+            AOV passes and the denoiser when denoising (never the id pass)
         """
-        for key, (positions, normals) in self._inputs.posed.items():
-            self._renderer.set_mesh(key, positions, normals)
-        self._renderer.set_camera(self._inputs.origin, self._inputs.target)
-        rgba, timings = self._renderer.render_beauty(int(seed), spp=int(spp))
-        seconds = timings["update"] + timings["render"]  # update includes set_mesh/set_camera
-        rgb = np.ascontiguousarray(rgba[..., :3], dtype=np.float32)
-        if not denoise:
-            return rgb, seconds
+        renderer = self._renderer
         start = time.perf_counter()
-        guide_pass = self._renderer.render_guides if guides == "guide" else self._renderer.render_aux
-        normal, albedo, _ = guide_pass(int(seed))
-        clean = self._denoiser(rgb, albedo, normal)
+        for key, (positions, normals) in self._inputs.posed.items():
+            renderer.set_mesh(key, positions, normals)
+        renderer.set_camera(self._inputs.origin, self._inputs.target)
+        if denoise and guides == "demodulated":
+            inputs = denoisable_beauty(renderer, int(seed), int(spp), GUIDE_SPP, {})
+            rgb = np.ascontiguousarray(inputs["beauty"][..., :3])
+            clean = self._denoiser(rgb, inputs["albedo"], inputs["normal"], inputs["sample_albedo"],
+                                   shading_guide(inputs["sun"], inputs["albedo"], renderer.sky_radiance))
+        else:
+            rgba, _ = renderer.render_beauty(int(seed), spp=int(spp))
+            rgb = np.ascontiguousarray(rgba[..., :3], dtype=np.float32)
+            if not denoise:
+                return rgb, time.perf_counter() - start
+            if guides == "aov":
+                normal, albedo, _ = renderer.render_aux(int(seed))
+            else:
+                normal, albedo, _, _ = renderer.render_guides(int(seed))
+            clean = self._denoiser(rgb, albedo, normal)
         if clean is None:
             raise RuntimeError(f"Open Image Denoise does not run here: {self._denoiser.failure}")
-        return clean, seconds + time.perf_counter() - start
+        return clean, time.perf_counter() - start

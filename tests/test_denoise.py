@@ -37,28 +37,28 @@ def _rmse(a, b) -> float:
     return float(np.sqrt(np.mean((a - b) ** 2)))
 
 
-def test_denoising_lowers_the_error_on_an_untuned_shot(tmp_path):
-    """``scenes/centipede_circle.yaml`` (nothing was tuned on it), frame 10 at 320x180, against 256 spp.
+@pytest.mark.parametrize("shutter", [0.0, 0.5])
+def test_denoising_lowers_the_error_on_an_untuned_shot(tmp_path, shutter):
+    """``scenes/millipede_lift.yaml`` (nothing was tuned or measured on it), frame 10 at 320x180, against 256 spp.
 
-    The issue's goal, 16 spp denoised under 64 spp raw, is not met (at
-    320x180 the denoised error is 1.4-1.8x the raw 64 spp one on five shots):
-    ``bench/render.py --denoise-check`` prints it; this test keeps what holds,
-    a clearly lower error at equal spp.
+    Sharp and motion-blurred (4 time samples, the reference too, so both see the same times). The issue's
+    goal, 16 spp denoised under 64 spp raw, is met on two shots of five (``bench/render.py --denoise-check``
+    prints it); this test keeps what holds everywhere, a much lower error at equal spp.
     """
-    base = load_shot("scenes/centipede_circle.yaml").shot.model_dump(mode="json")
+    base = load_shot("scenes/millipede_lift.yaml").shot.model_dump(mode="json")
 
     def frame(name, spp, denoise):
         data = {**base, "output": {"dir": str(tmp_path / name), "name": name, "preview": False,
                                    "pose_cache": False}}
         data["render"] = {**base["render"], "resolution": [320, 180], "spp": spp, "denoise": denoise,
-                          "shutter": 0}
+                          "shutter": shutter, "time_samples": 4 if shutter else None}
         report = render_sequence(plan_shot(Shot.model_validate(data)), frames=[10], progress=False)
         return read_exr(report.paths[0])
 
     reference = _rgb(frame("ref", 256, "none"))
     denoised = frame("oidn16", 16, "oidn")
     raw, clean = _rgb(denoised, "raw."), _rgb(denoised)
-    assert _rmse(clean, reference) < 0.9 * _rmse(raw, reference)
+    assert _rmse(clean, reference) < 0.7 * _rmse(raw, reference)  # 0.56 sharp and blurred
 
 
 @pytest.fixture(scope="module")

@@ -2,8 +2,10 @@
 
 The AOV pass's regular 2x2 strata (the frame's ``N`` and ``albedo``) alias the
 ground's sub-pixel grid lines; OIDN, told its guides are clean, drew those
-aliased lines into the picture. Both tests use ``scenes/centipede_strike.yaml``,
-a shot no setting was tuned on, at 96x54 (its grid lines are sub-pixel there).
+aliased lines into the picture. The beauty divided by its own samples' albedo
+loses the texture's sampling noise, and the guide pass's sunlight shows OIDN
+the legs' shadows. The tests use ``scenes/centipede_strike.yaml``, a shot no
+setting was tuned on, at 96x54 (its grid lines are sub-pixel there).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from render.backend.renderer import Renderer, choose_variant  # noqa: E402
 from render.backend.scene import GUIDE_SPP, scene_dict  # noqa: E402
 from render.config.loader import load_shot  # noqa: E402
 from render.config.shot import Shot  # noqa: E402
-from render.frames.denoise import Denoiser  # noqa: E402
+from render.frames.denoise import EPS, Denoiser, shading_guide  # noqa: E402
 from render.frames.passes import pose_creature  # noqa: E402
 from render.frames.sequence import plan_shot  # noqa: E402
 
@@ -48,8 +50,8 @@ def frame(tmp_path_factory):
 
 
 def test_the_guides_resolve_the_albedo_that_the_aov_pass_aliases(frame):
-    _, converged, _ = frame.render_guides(seed=99, spp=CONVERGED_SPP)
-    _, guide, _ = frame.render_guides(seed=1)
+    _, converged, _, _ = frame.render_guides(seed=99, spp=CONVERGED_SPP)
+    _, guide, _, _ = frame.render_guides(seed=1, spp=16)
     _, strata, _ = frame.render_aux(seed=1)
     # the same picture: equal means; but the guides' error is well under the regular strata's
     np.testing.assert_allclose(guide.mean(), strata.mean(), rtol=0.01)
@@ -63,9 +65,72 @@ def test_the_guide_pass_denoises_better_than_the_aov_pass(frame):
     with_guides, with_strata = [], []
     for seed in (1, 2):
         rgb = frame.render_beauty(seed=seed, spp=16)[0][..., :3]
-        normal, albedo, _ = frame.render_guides(seed=seed, spp=GUIDE_SPP)
+        normal, albedo, _, _ = frame.render_guides(seed=seed, spp=GUIDE_SPP)
         with_guides.append(_rmse(denoise(rgb, albedo, normal), reference))
         normal, albedo, _ = frame.render_aux(seed=seed)
         with_strata.append(_rmse(denoise(rgb, albedo, normal), reference))
     assert denoise.failure is None
     assert sum(with_guides) < 0.95 * sum(with_strata)
+
+
+def _open_ground(frame) -> np.ndarray:
+    """(H, W) bool: pixels more than 3 px from any pixel whose centre sees the creature."""
+    from scipy import ndimage
+
+    _, part_id, _, _ = frame.render_ids(seed=1)
+    return ~ndimage.binary_dilation(part_id > 0, iterations=3)
+
+
+def test_the_beauty_with_its_aovs_is_the_beauty_as_rendered_and_at_equal_spp_they_are_the_guides(frame):
+    rgba, _ = frame.render_beauty(seed=3, spp=16)
+    same, normal, albedo, _ = frame.render_beauty_aov(seed=3, spp=16)
+    np.testing.assert_array_equal(same, rgba)
+    # with as many samples and one seed, the beauty's own AOV pass is the guide pass (both multijitter):
+    # render.frames.passes.denoisable_beauty renders it once
+    guide_normal, guide_albedo, _, _ = frame.render_guides(seed=3, spp=16)
+    np.testing.assert_array_equal(albedo, guide_albedo)
+    np.testing.assert_array_equal(normal, guide_normal)
+    _, converged, _, _ = frame.render_guides(seed=99, spp=CONVERGED_SPP)
+    np.testing.assert_allclose(albedo.mean(axis=(0, 1)), converged.mean(axis=(0, 1)), rtol=0.02)
+
+
+def test_demodulating_by_the_samples_own_albedo_cancels_the_textures_sampling_noise(frame):
+    """On open ground the beauty is the grid texture times a smooth light: two seeds' beauties differ along the
+    sub-pixel grid lines, the beauties divided by their own samples' albedo hardly at all."""
+    ground = _open_ground(frame)
+    (a, _, albedo_a, _), (b, _, albedo_b, _) = (frame.render_beauty_aov(seed=s, spp=16) for s in (1, 2))
+    a, b = a[..., :3][ground], b[..., :3][ground]
+    shade_a, shade_b = a / (albedo_a[ground] + EPS), b / (albedo_b[ground] + EPS)
+
+    def relative_noise(x, y):
+        return _rmse(x, y) / float(np.mean(x))
+
+    assert relative_noise(shade_a, shade_b) < 0.5 * relative_noise(a, b)
+
+
+def test_the_shading_guide_shows_the_shadows_and_the_open_sky():
+    sun = np.zeros((2, 3, 3), np.float32)
+    sun[0] = 0.8  # lit row; the second row is in shadow
+    albedo = np.full((2, 3, 3), 0.4, np.float32)
+    sky = np.array([0.1, 0.1, 0.1], np.float32)
+    guide = shading_guide(sun, albedo, sky)
+    assert guide.min() >= 0 and guide.max() <= 1
+    lit, shadow = 0.8 / (0.4 + EPS) + 0.1, 0.1
+    np.testing.assert_allclose(guide[1] / guide[0], shadow / lit, rtol=1e-5)
+    np.testing.assert_allclose(guide[0], 1.0, rtol=1e-5)  # scaled by its 99th percentile
+
+
+def test_demodulated_and_shading_guided_denoising_beats_denoising_the_beauty(frame):
+    """On ``centipede_strike`` (not tuned on): at 16 spp, RMSE against 256 spp, two seeds."""
+    reference = sum(frame.render_beauty(seed=1000 + k, spp=64)[0][..., :3].astype(np.float64)
+                    for k in range(CONVERGED_SPP // 64)) / (CONVERGED_SPP // 64)
+    denoise = Denoiser()
+    demodulated, plain = [], []
+    for seed in (1, 2):
+        rgba, _, own_albedo, _ = frame.render_beauty_aov(seed=seed, spp=16)
+        normal, albedo, sun, _ = frame.render_guides(seed=seed)
+        shading = shading_guide(sun, albedo, frame.sky_radiance)
+        demodulated.append(_rmse(denoise(rgba[..., :3], albedo, normal, own_albedo, shading), reference))
+        plain.append(_rmse(denoise(rgba[..., :3], albedo, normal), reference))
+    assert denoise.failure is None
+    assert sum(demodulated) < 0.95 * sum(plain)  # 0.92 here; 0.72-0.84 at 320x180 on five shots

@@ -184,10 +184,14 @@ class Renderer:
 
     - beauty: the scene's path tracer with its sensor ``camera`` (box filter,
       so that every sample lands in one pixel and sums are deterministic);
+      when denoising (:meth:`render_beauty_aov`) the AOV pass through the
+      same sensor, seed and spp adds the albedo and normals of the very same
+      samples;
     - AOV: the ``aov`` integrator only (shading normal, albedo) with the
       sensor ``camera_aux`` (box filter, regular strata) at ``aov_spp``;
-    - guides (when denoising, :meth:`render_guides`): the same AOVs with the
-      sensor ``camera_guide`` (box filter, multijitter) at ``GUIDE_SPP``;
+    - guides (when denoising, :meth:`render_guides`): the same AOVs, and the
+      direct sunlight (``direct`` integrator), with the sensor ``camera_guide``
+      (box filter, multijitter) at ``GUIDE_SPP``;
     - id: the ``aov`` integrator's ``uv``, ``depth`` and ``position`` at 1 spp
       through the pixel centre (``camera_aux`` samples stratified without
       jitter), box filtered, so each pixel holds the exact ids and depth of
@@ -213,6 +217,8 @@ class Renderer:
 
         self._mi = mi
         self.spp = spp
+        sky = scene.get("sky", {}).get("radiance", {}).get("value", (0.0, 0.0, 0.0))
+        self.sky_radiance = np.asarray(sky, dtype=np.float32)  # (3,); the denoiser's shading guide adds it
         self.aov_spp = aov_spp
         self.scene = mi.load_dict(_to_mitsuba(scene, mi), optimize=False)
         self.params = mi.traverse(self.scene)
@@ -220,6 +226,7 @@ class Renderer:
         self._camera, self._camera_aux, self._camera_ids = sensors[CAMERA], sensors[CAMERA_AUX], sensors[CAMERA_IDS]
         self._camera_guide = sensors.get(CAMERA_GUIDE, self._camera_aux)
         self._aov = mi.load_dict({"type": "aov", "aovs": "nn:sh_normal,aa:albedo"})
+        self._sun = mi.load_dict({"type": "direct", "emitter_samples": 1, "bsdf_samples": 0})
         self._ids = mi.load_dict({"type": "aov", "aovs": "uv:uv,dd:depth,pp:position"})
         self._coverage = mi.load_dict({"type": "aov", "aovs": "uv:uv,dd:depth"})
         self._pending_update = 0.0
@@ -283,6 +290,28 @@ class Renderer:
         timings["render"] = time.perf_counter() - start
         return rgba, timings
 
+    def render_beauty_aov(self, seed: int, spp: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+        """The beauty pass (:meth:`render_beauty`) and the AOV pass of its own samples.
+
+        The AOV pass goes through the beauty's sensor with the beauty's seed and spp: the sampler hands
+        both passes the same sub-pixel positions (``tests/test_denoise_guides.py`` checks that the
+        texture's sampling noise cancels between them), at a fraction of the cost of the ``aov``
+        integrator wrapped round the path tracer (which doubled the beauty's time). The denoiser divides
+        the beauty by its albedo (:class:`render.frames.denoise.Denoiser`).
+
+        Returns
+        -------
+        rgba : array of float32, shape (H, W, 4); linear
+        normal, albedo : arrays of float32, shape (H, W, 3); means over the beauty's samples (0 where nothing is hit)
+        timings : dict; seconds of ``update``, ``render`` and ``aov``
+        """
+        spp = self.spp if spp is None else int(spp)
+        rgba, timings = self.render_beauty(seed, spp=spp)
+        normal, albedo, more = self._aov_pass(self._camera, seed, spp)
+        timings["aov"] = more["aov"]
+        timings["update"] += more["update"]
+        return rgba, normal, albedo, timings
+
     def _aov_pass(self, sensor, seed: int, spp: int) -> tuple[np.ndarray, np.ndarray, dict]:
         """Shading normal and albedo through ``sensor`` at ``spp``; arrays of float32, shape (H, W, 3)."""
         timings = {"update": self._update()}
@@ -306,16 +335,40 @@ class Renderer:
         """
         return self._aov_pass(self._camera_aux, seed, self.aov_spp if spp is None else spp)
 
-    def render_guides(self, seed: int, spp: int | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
-        """The denoiser's guide pass: shading normal and albedo from jittered samples (``camera_guide``,
-        multijitter, box filtered like the beauty) at ``spp`` (default :data:`render.backend.scene.GUIDE_SPP`).
+    def render_guides(self, seed: int, spp: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+        """The denoiser's guide passes: shading normal and albedo, and the direct sunlight
+        (:meth:`render_sunlight`), from jittered samples (``camera_guide``, multijitter, box filtered like
+        the beauty) at ``spp`` (default :data:`render.backend.scene.GUIDE_SPP`), both with ``seed``.
 
         Returns
         -------
-        normal, albedo : arrays of float32, shape (H, W, 3)
+        normal, albedo, sun : arrays of float32, shape (H, W, 3)
         timings : dict; seconds of ``update`` and ``aov``
         """
-        return self._aov_pass(self._camera_guide, seed, GUIDE_SPP if spp is None else spp)
+        spp = GUIDE_SPP if spp is None else int(spp)
+        normal, albedo, timings = self._aov_pass(self._camera_guide, seed, spp)
+        sun, more = self.render_sunlight(seed, spp)
+        timings["aov"] += more["aov"]
+        return normal, albedo, sun, timings
+
+    def render_sunlight(self, seed: int, spp: int | None = None) -> tuple[np.ndarray, dict]:
+        """The sun's direct light at the first hit, with its shadows, through ``camera_guide`` at ``spp``.
+
+        Mitsuba's ``direct`` integrator with one emitter sample and no BSDF sample: the sky, whose
+        sampling weight is 0, is left out (but shows where a ray sees it).
+
+        Returns
+        -------
+        sun : array of float32, shape (H, W, 3)
+        timings : dict; seconds of ``update`` and ``aov``
+        """
+        timings = {"update": self._update()}
+        start = time.perf_counter()
+        spp = GUIDE_SPP if spp is None else int(spp)
+        sun = np.array(self._mi.render(self.scene, sensor=self._camera_guide, integrator=self._sun, seed=seed,
+                                       spp=spp), dtype=np.float32)
+        timings["aov"] = time.perf_counter() - start
+        return np.ascontiguousarray(sun[..., :3]), timings
 
     def render_ids(self, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
         """Id pass of the current state: exact joint and part ids and camera depth through each pixel centre.

@@ -39,15 +39,17 @@ CAMERA = "camera"
 CAMERA_AUX = "camera_aux"
 CAMERA_IDS = "camera_ids"
 CAMERA_GUIDE = "camera_guide"
-GUIDE_SPP = 16
-"""Samples per pixel of the denoiser's guide pass (albedo, normals; ``camera_guide``, jittered).
+GUIDE_SPP = 64
+"""Samples per pixel of the denoiser's guide pass (albedo, normals, sunlight; ``camera_guide``, jittered).
 
 Its guides must resolve what the beauty's samples resolve: from the AOV pass's
 regular 2x2 strata (``camera_aux``) the ground's sub-pixel grid lines alias,
-and OIDN, told the guides are clean, draws the aliased lines (RMSE against
-1024 spp at 16 spp, 320x180, bench shot / ``centipede_circle`` /
-``millipede_walk``: 0.0068 / 0.0072 / 0.0082 with those guides, 0.0059 /
-0.0069 / 0.0075 with 16 jittered samples; 64 gain 1 % more for 4x the cost)."""
+and OIDN, told the guides are clean, draws the aliased lines. Its albedo also
+puts the texture back into the demodulated beauty (:mod:`render.frames.denoise`),
+so its antialiasing is the picture's: at 320x180, 16 spp, RMSE against 1024
+spp over 64 spp raw, bench shot / ``centipede_circle``: 1.23 / 2.00 with 16
+guide samples, 1.10 / 1.80 with 64, 1.09 / 1.79 with 256 (before the shading
+guide). The pass costs about a sixth of a 64-spp beauty."""
 NEAR_CLIP, FAR_CLIP = 1e-3, 1e3
 """The sensors' clipping distances, metres."""
 ID_GRID = 4

@@ -1,16 +1,40 @@
 """Denoising the beauty with Intel Open Image Denoise (``pyoidn``, on the CPU).
 
-``render.denoise: oidn`` runs OIDN's ``RT`` filter (HDR, high quality) on the
-linear beauty, guided by the albedo and normal AOVs, with ``cleanAux``: the
-AOV pass has no sampling noise but at edges (a few regular samples per
-pixel, no bounces), and on the bench shots telling OIDN so beat both letting
-it treat them as noisy and denoising them first (Cycles' "accurate"
-prefilter): 640x360 centipede, 16 spp, RMSE against 1024 spp 0.0082 raw,
-0.0061 noisy aux, 0.0059 prefiltered, 0.0058 clean aux; at 160x90 the
-prefilter made it worse than raw (0.0147 against 0.0099). The frame keeps the
-raw beauty as a layer of its own (``render.frames.sequence.RAW_CHANNELS``).
+``render.denoise: oidn`` runs OIDN's ``RT`` filter (HDR, high quality,
+``cleanAux``) on the linear beauty *demodulated* by its albedo, as frames are
+denoised (:meth:`Denoiser.__call__` with ``sample_albedo``):
 
-All three images are mirrored outwards by :data:`PAD` pixels before
+1. the beauty ``c`` is divided by the albedo ``a_s`` of its own samples
+   (:meth:`render.backend.Renderer.render_beauty_aov`), ``e = c / (a_s + EPS)``:
+   on the ground ``c`` is a texture times a smooth irradiance, and since
+   ``a_s`` is averaged over the very same sub-pixel positions, the texture's
+   sampling noise (the sub-pixel grid lines) cancels wherever the light is
+   smooth across the pixel;
+2. OIDN denoises ``e``, guided by the normals and, in place of the albedo it
+   no longer holds, the shading of the open ground (:func:`shading_guide`:
+   the guide pass's direct sunlight, demodulated, plus the open sky): the
+   shadows of thin legs are detail OIDN cannot tell from noise in a 16-spp
+   beauty, and the guide shows where they are;
+3. the result is multiplied by the guide pass's albedo ``a_g + EPS``
+   (:data:`render.backend.scene.GUIDE_SPP` jittered samples, box filtered),
+   which puts the texture back with the guide pass's antialiasing.
+
+Against denoising the beauty itself, guided by albedo and normals, this
+lowers the RMSE against 1024 spp at 16 spp by 24-25 % at 640x360 on four
+shots and 16-28 % at 320x180 on five (``bench/render.py --denoise-check``):
+OIDN no longer has to tell the texture's sampling noise from the texture,
+nor the legs' shadows from noise. Where nothing is hit (``a = 0``)
+the ``EPS`` leaves the beauty as it is. Without ``sample_albedo`` the beauty
+is denoised as it is, guided by ``albedo`` and ``normal``.
+
+OIDN is told its guides are clean (``cleanAux``): they have no sampling noise
+but at edges, and with the beauty denoised as it is that beat both noisy-aux
+guides and denoising the guides first (Cycles' "accurate" prefilter; 640x360
+centipede, 16 spp, RMSE 0.0061 noisy, 0.0059 prefiltered, 0.0058 clean). The
+frame keeps the raw beauty as a layer of its own
+(``render.frames.sequence.RAW_CHANNELS``).
+
+All images are mirrored outwards by :data:`PAD` pixels before
 denoising and cropped after: at the image's own border OIDN 2.5 leaves
 artifacts (a flat grey 64x36 image comes back up to 75 % too bright in its
 corner; with the mirrored margin, within 0.2 %).
@@ -26,14 +50,36 @@ import warnings
 
 import numpy as np
 
-__all__ = ["PAD", "DenoiseWarning", "Denoiser"]
+__all__ = ["EPS", "PAD", "DenoiseWarning", "Denoiser", "shading_guide"]
 
 PAD = 16
 """Pixels of mirrored margin around the images while OIDN denoises them."""
+EPS = 0.02
+"""Added to the albedo before dividing by it: bounds the demodulated beauty of very dark
+surfaces and leaves pixels where nothing is hit (albedo 0) as they are."""
 
 
 def _padded(image: np.ndarray, pad: int) -> np.ndarray:
     return np.ascontiguousarray(np.pad(image, ((pad, pad), (pad, pad), (0, 0)), mode="reflect"), dtype=np.float32)
+
+
+def shading_guide(sun: np.ndarray, albedo: np.ndarray, sky: np.ndarray) -> np.ndarray:
+    """The shading the demodulated beauty would have under an open sky, scaled into [0, 1] for OIDN.
+
+    Parameters
+    ----------
+    sun : array, shape (H, W, 3); the guide pass's direct sunlight (with its shadows)
+    albedo : array, shape (H, W, 3); the guide pass's albedo
+    sky : array, shape (3,); the constant sky's radiance (what open ground adds to the sun, demodulated)
+
+    Returns
+    -------
+    array of float32, shape (H, W, 3); divided by its 99th percentile and clipped to [0, 1]
+    """
+    shade = np.maximum(np.nan_to_num(sun), 0.0) / (np.clip(np.nan_to_num(albedo), 0.0, 1.0) + EPS)
+    shade = shade + np.asarray(sky, dtype=np.float64)
+    scale = float(np.percentile(shade, 99))
+    return np.clip(shade / scale if scale > 0 else shade, 0.0, 1.0).astype(np.float32)
 
 
 class DenoiseWarning(UserWarning):
@@ -89,14 +135,19 @@ class Denoiser:
         warnings.warn(DenoiseWarning(f"render.denoise: oidn: {reason}; frames are written without denoising"),
                       stacklevel=3)
 
-    def __call__(self, rgb: np.ndarray, albedo: np.ndarray, normal: np.ndarray) -> np.ndarray | None:
+    def __call__(self, rgb: np.ndarray, albedo: np.ndarray, normal: np.ndarray,
+                 sample_albedo: np.ndarray | None = None, shading: np.ndarray | None = None) -> np.ndarray | None:
         """The denoised beauty, or None once the denoiser is missing or has failed.
 
         Parameters
         ----------
         rgb : array, shape (H, W, 3); linear, scene-referred
-        albedo : array, shape (H, W, 3); in [0, 1]
+        albedo : array, shape (H, W, 3); in [0, 1]; the guide pass's
         normal : array, shape (H, W, 3); world-space unit normals (0 where nothing is hit)
+        sample_albedo : array, shape (H, W, 3), optional; the albedo of ``rgb``'s own samples:
+            when given, ``rgb`` is demodulated by it, denoised and remodulated by ``albedo``
+        shading : array, shape (H, W, 3), optional; :func:`shading_guide`, OIDN's guide in
+            place of the albedo when demodulating (default: a flat one)
 
         Returns
         -------
@@ -113,15 +164,22 @@ class Denoiser:
             self._oidn = pyoidn
         h, w = rgb.shape[:2]
         pad = min(PAD, h - 1, w - 1)
-        color = _padded(np.maximum(np.nan_to_num(rgb, nan=0.0, posinf=0.0), 0.0), pad)
-        albedo = _padded(np.clip(np.nan_to_num(albedo), 0.0, 1.0), pad)
+        color = np.maximum(np.nan_to_num(rgb, nan=0.0, posinf=0.0), 0.0)
+        albedo = np.clip(np.nan_to_num(albedo), 0.0, 1.0)
         normal = _padded(np.clip(np.nan_to_num(normal), -1.0, 1.0), pad)
+        if sample_albedo is not None:
+            color = color / (np.clip(np.nan_to_num(sample_albedo), 0.0, 1.0) + EPS)
+            guide = np.ones_like(normal) if shading is None else _padded(np.clip(np.nan_to_num(shading), 0.0, 1.0), pad)
+        else:
+            guide = _padded(albedo, pad)
         try:
-            out = self._filter({"color": color, "albedo": albedo, "normal": normal}, clean_aux=True)
+            out = self._filter({"color": _padded(color, pad), "albedo": guide, "normal": normal}, clean_aux=True)
             out = out[pad:pad + h, pad:pad + w]
         except Exception as error:  # OIDN reports device and filter errors as RuntimeError; be safe
             self._fail(f"the denoiser failed ({type(error).__name__}: {error})")
             return None
+        if sample_albedo is not None:
+            out = out * (albedo + EPS)
         if not np.all(np.isfinite(out)):
             self._fail("the denoiser returned non-finite pixels")
             return None

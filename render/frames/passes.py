@@ -10,8 +10,12 @@ motion blur, the beauty. With motion blur (:mod:`render.frames.motion_blur`):
    ``ceil(spp / T)`` samples per pixel, seeded by
    :func:`render.frames.motion_blur.sample_seed`; the beauty is their mean;
 3. when denoising, a guide pass per time sample too, with ``GUIDE_SPP / T``
-   jittered samples (at least one), whose mean albedo and normal guide the
-   denoiser (they are blurred like the beauty, at the cost of one guide pass).
+   jittered samples (at least one), whose mean albedo, normal and direct
+   sunlight guide the denoiser (they are blurred like the beauty, at the
+   cost of one guide pass), and the beauty passes also return the albedo of
+   their own samples
+   (:meth:`Renderer.render_beauty_aov`), by which the denoiser demodulates
+   the beauty (:mod:`render.frames.denoise`).
 
 The denoiser's guides come from their own pass (:meth:`Renderer.render_guides`:
 jittered samples, box filter, like the beauty), not from the AOV pass whose
@@ -30,7 +34,7 @@ import numpy as np
 
 from render.backend.renderer import FrameImages, Renderer
 from render.backend.scene import GUIDE_SPP, mesh_key
-from render.frames.denoise import Denoiser
+from render.frames.denoise import Denoiser, shading_guide
 from render.frames.idpass import IdTables, render_id_pass
 from render.frames.motion_blur import MotionBlur, sample_seed
 from render.frames.shot_poses import frame_world
@@ -38,7 +42,7 @@ from render.geometry.exoskeleton import CreatureMesh
 from render.geometry.skinning import pose_part, skin_matrices
 from rig.skeleton import Rig
 
-__all__ = ["pose_creature", "render_frame"]
+__all__ = ["denoisable_beauty", "pose_creature", "render_frame"]
 
 
 def pose_creature(renderer: Renderer, rig: Rig, mesh: CreatureMesh, world: np.ndarray) -> float:
@@ -57,30 +61,59 @@ def _add(timings: dict, more: dict) -> None:
         timings[stage] = timings.get(stage, 0.0) + seconds
 
 
+def _accumulate(sums: dict, **images: np.ndarray) -> None:
+    """Add each image into ``sums[name]`` (float64), starting the sum at its first image."""
+    for name, image in images.items():
+        sums[name] = image.astype(np.float64) if name not in sums else sums[name] + image
+
+
+def denoisable_beauty(renderer: Renderer, seed: int, spp: int, guide_spp: int, timings: dict) -> dict:
+    """The beauty at ``spp`` and what the denoiser needs with it, each (H, W, 3) but ``beauty`` (H, W, 4).
+
+    Keys ``beauty``, ``sample_albedo`` (its samples' own albedo), ``albedo`` and ``normal`` (the guides)
+    and ``sun`` (the guide pass's sunlight). Where the beauty has at least ``guide_spp`` samples its own
+    AOV pass is the guide (with as many samples, both multijitter with one seed, they are the same pass).
+    """
+    rgba, own_normal, own_albedo, more = renderer.render_beauty_aov(seed, spp=spp)
+    _add(timings, more)
+    if spp >= guide_spp:
+        normal, albedo = own_normal, own_albedo
+        sun, more = renderer.render_sunlight(seed, spp=guide_spp)
+    else:
+        normal, albedo, sun, more = renderer.render_guides(seed, spp=guide_spp)
+    _add(timings, more)
+    return {"beauty": rgba, "sample_albedo": own_albedo, "albedo": albedo, "normal": normal, "sun": sun}
+
+
 def _blurred_beauty(renderer, rig, mesh, blur: MotionBlur, i: int, frame: int, spp: int, timings: dict,
                     want_aux: bool):
-    """Mean beauty (H, W, 4) over the time samples of frame index ``i``, and the mean (albedo, normal) or None."""
+    """Mean beauty (H, W, 4) over the time samples of frame index ``i``, and the denoiser's inputs or None.
+
+    The inputs are the means of the guide pass's albedo, normal and sunlight and of the beauty samples'
+    own albedo, each (H, W, 3).
+    """
     n = blur.spp_per_sample(spp)
     guide_spp = max(1, GUIDE_SPP // blur.samples)
-    beauty = albedo = normal = None
+    sums: dict = {}
     start = time.perf_counter()
     worlds = blur.world(i)  # (T, J, 4, 4); the rig posed at the samples, a chunk of frames at a time
     timings["pose"] += time.perf_counter() - start
     for j in range(blur.samples):
         timings["pose"] += pose_creature(renderer, rig, mesh, worlds[j])
         renderer.set_camera(blur.origins[i, j], blur.targets[i, j])
-        rgba, more = renderer.render_beauty(sample_seed(frame, j), spp=n)
-        _add(timings, more)
-        beauty = rgba.astype(np.float64) if beauty is None else beauty + rgba
         if want_aux:
-            nrm, alb, more = renderer.render_guides(sample_seed(frame, j), spp=guide_spp)
+            _accumulate(sums, **denoisable_beauty(renderer, sample_seed(frame, j), n, guide_spp, timings))
+        else:
+            rgba, more = renderer.render_beauty(sample_seed(frame, j), spp=n)
             _add(timings, more)
-            albedo = alb.astype(np.float64) if albedo is None else albedo + alb
-            normal = nrm.astype(np.float64) if normal is None else normal + nrm
-    beauty = (beauty / blur.samples).astype(np.float32)
+            _accumulate(sums, beauty=rgba)
+    means = {name: (total / blur.samples).astype(np.float32) for name, total in sums.items()}
     if not want_aux:
-        return beauty, None
-    return beauty, ((albedo / blur.samples).astype(np.float32), (normal / blur.samples).astype(np.float32))
+        return means["beauty"], None
+    return means["beauty"], tuple(means[name] for name in _AUX)
+
+
+_AUX = ("albedo", "normal", "sample_albedo", "sun")
 
 
 def render_frame(renderer: Renderer, plan, frame: int, denoiser: Denoiser | None = None,
@@ -112,14 +145,12 @@ def render_frame(renderer: Renderer, plan, frame: int, denoiser: Denoiser | None
     normal, albedo, more = renderer.render_aux(seed=frame)
     _add(timings, more)
     blur = plan.blur
-    if blur is None:
+    if blur is None and denoiser is None:
         rgba, more = renderer.render_beauty(seed=frame)
         _add(timings, more)
-        aux = None
-        if denoiser is not None:
-            guide_normal, guide_albedo, more = renderer.render_guides(seed=frame)
-            _add(timings, more)
-            aux = (guide_albedo, guide_normal)
+    elif blur is None:
+        inputs = denoisable_beauty(renderer, frame, int(plan.shot.render.spp), GUIDE_SPP, timings)
+        rgba, aux = inputs["beauty"], tuple(inputs[name] for name in _AUX)
     else:
         rgba, aux = _blurred_beauty(renderer, plan.rig, plan.mesh, blur, i, frame, plan.shot.render.spp, timings,
                                     want_aux=denoiser is not None)
@@ -127,7 +158,9 @@ def render_frame(renderer: Renderer, plan, frame: int, denoiser: Denoiser | None
                          joint_id=ids.joint_id, matte=ids.matte, cryptomatte=ids.cryptomatte)
     if denoiser is not None:
         start = time.perf_counter()
-        clean = denoiser(images.rgba[..., :3], *aux)
+        guide_albedo, guide_normal, sample_albedo, sun = aux
+        clean = denoiser(images.rgba[..., :3], guide_albedo, guide_normal, sample_albedo,
+                         shading_guide(sun, guide_albedo, renderer.sky_radiance))
         if clean is not None:
             images.raw_rgb = np.ascontiguousarray(images.rgba[..., :3])
             images.rgba = np.concatenate([clean, images.rgba[..., 3:]], axis=-1)
