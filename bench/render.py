@@ -27,9 +27,9 @@ ratios; a Mitsuba | Cycles PNG goes to ``--vs-out``.
 the bench shot and the shipped scenes ``centipede_circle``, ``millipede_walk``,
 ``centipede_strike`` and ``centipede_run`` (``--check-shots``; one frame each,
 no motion blur, at ``--resolution``), the RMSE against a ``--ref-spp`` reference of the
-raw beauty at 64 and 16 spp and of the 16 spp beauty denoised with the guide
-pass (as frames are) and with the AOV pass's regular strata (as before), the
-median over ``--seeds`` seeds, and the ratio denoised 16 / raw 64 (goal: < 1).
+raw beauty at 64 and 16 spp and of the 16 spp beauty denoised demodulated by
+its samples' albedo (as frames are) and as it is with the guide pass's albedo
+and normals (as before), the median over ``--seeds`` seeds, and the ratio denoised 16 / raw 64 (goal: < 1).
 """
 
 from __future__ import annotations
@@ -322,7 +322,7 @@ def vs_cycles(args) -> int:
 CHECK_SCENES = {"bench": 12, "centipede_circle": 10, "millipede_walk": 10, "centipede_strike": 10, "centipede_run": 10}
 """Shot and frame of each ``--denoise-check`` row: the bench shot and shipped scenes (``centipede_run``: a terrain,
 no grid lines)."""
-CHECK_CONFIGS = ("raw 64", "raw 16", "OIDN 16 (guide pass)", "OIDN 16 (AOV pass)")
+CHECK_CONFIGS = ("raw 64", "raw 16", "OIDN 16 (demodulated)", "OIDN 16 (guide pass)")
 
 
 def check_shot(name: str, out_dir: str, frames: int, width: int, height: int, variant: str) -> Shot:
@@ -345,7 +345,7 @@ def denoise_check(args) -> int:
     print(f"denoiser goal: 16 spp + OIDN under 64 spp raw; RMSE against {args.ref_spp} spp (in passes of "
           f"{_MITSUBA_PASS_SPP}), {width}x{height}, no motion blur, median of {args.seeds} seeds")
     print(f"{'shot':<18} {'frame':>5} | " + " | ".join(f"{c:>20}" for c in CHECK_CONFIGS)
-          + " | OIDN 16 / raw 64 (guide, AOV)")
+          + " | OIDN 16 / raw 64 (demodulated, guide)")
     ratios = []
     for name in args.check_shots:
         frame = CHECK_SCENES[name]
@@ -359,10 +359,11 @@ def denoise_check(args) -> int:
         for seed in range(1, args.seeds + 1):
             errors["raw 64"].append(_rmse(beauty.render(64, seed=1000 + seed)[0], ref))
             errors["raw 16"].append(_rmse(beauty.render(16, seed=seed)[0], ref))
-            errors["OIDN 16 (guide pass)"].append(_rmse(beauty.render(16, seed=seed, denoise=True)[0], ref))
-            errors["OIDN 16 (AOV pass)"].append(_rmse(beauty.render(16, seed=seed, denoise=True, guides="aov")[0], ref))
+            errors["OIDN 16 (demodulated)"].append(_rmse(beauty.render(16, seed=seed, denoise=True)[0], ref))
+            errors["OIDN 16 (guide pass)"].append(_rmse(beauty.render(16, seed=seed, denoise=True, guides="guide")[0],
+                                                        ref))
         m = {c: statistics.median(v) for c, v in errors.items()}
-        ratio = (m["OIDN 16 (guide pass)"] / m["raw 64"], m["OIDN 16 (AOV pass)"] / m["raw 64"])
+        ratio = (m["OIDN 16 (demodulated)"] / m["raw 64"], m["OIDN 16 (guide pass)"] / m["raw 64"])
         ratios.append(ratio[0])
         print(f"{name:<18} {frame:>5} | " + " | ".join(f"{m[c]:>20.5f}" for c in CHECK_CONFIGS)
               + f" | {ratio[0]:.2f}, {ratio[1]:.2f}")
