@@ -49,6 +49,13 @@ def frame(tmp_path_factory):
     return renderer
 
 
+@pytest.fixture(scope="module")
+def reference(frame) -> np.ndarray:
+    """The frame's beauty at ``CONVERGED_SPP`` (passes of 64), RGB float64, (H, W, 3)."""
+    passes = CONVERGED_SPP // 64
+    return sum(frame.render_beauty(seed=1000 + k, spp=64)[0][..., :3].astype(np.float64) for k in range(passes)) / passes
+
+
 def test_the_guides_resolve_the_albedo_that_the_aov_pass_aliases(frame):
     _, converged, _, _ = frame.render_guides(seed=99, spp=CONVERGED_SPP)
     _, guide, _, _ = frame.render_guides(seed=1, spp=16)
@@ -58,9 +65,7 @@ def test_the_guides_resolve_the_albedo_that_the_aov_pass_aliases(frame):
     assert _rmse(guide, converged) < 0.6 * _rmse(strata, converged)
 
 
-def test_the_guide_pass_denoises_better_than_the_aov_pass(frame):
-    reference = sum(frame.render_beauty(seed=1000 + k, spp=64)[0][..., :3].astype(np.float64)
-                    for k in range(CONVERGED_SPP // 64)) / (CONVERGED_SPP // 64)
+def test_the_guide_pass_denoises_better_than_the_aov_pass(frame, reference):
     denoise = Denoiser()
     with_guides, with_strata = [], []
     for seed in (1, 2):
@@ -120,10 +125,8 @@ def test_the_shading_guide_shows_the_shadows_and_the_open_sky():
     np.testing.assert_allclose(guide[0], 1.0, rtol=1e-5)  # scaled by its 99th percentile
 
 
-def test_demodulated_and_shading_guided_denoising_beats_denoising_the_beauty(frame):
+def test_demodulated_and_shading_guided_denoising_beats_denoising_the_beauty(frame, reference):
     """On ``centipede_strike`` (not tuned on): at 16 spp, RMSE against 256 spp, two seeds."""
-    reference = sum(frame.render_beauty(seed=1000 + k, spp=64)[0][..., :3].astype(np.float64)
-                    for k in range(CONVERGED_SPP // 64)) / (CONVERGED_SPP // 64)
     denoise = Denoiser()
     demodulated, plain = [], []
     for seed in (1, 2):
