@@ -137,3 +137,17 @@ def test_demodulated_and_shading_guided_denoising_beats_denoising_the_beauty(fra
         plain.append(_rmse(denoise(rgba[..., :3], albedo, normal), reference))
     assert denoise.failure is None
     assert sum(demodulated) < 0.95 * sum(plain)  # 0.92 here; 0.72-0.84 at 320x180 on five shots
+
+
+def test_demodulating_keeps_what_has_no_albedo_and_a_flat_textured_ground():
+    """Left: ground of albedo 0.5 lit to 0.4; right: sky (albedo 0) of 0.8. Noise-free, so OIDN must give it back."""
+    rgb = np.zeros((32, 48, 3), np.float32)
+    albedo = np.zeros_like(rgb)
+    rgb[:, :24], albedo[:, :24] = 0.4, 0.5
+    rgb[:, 24:] = 0.8
+    normal = np.zeros_like(rgb)
+    normal[:, :24, 1] = 1.0
+    sun = np.where(albedo > 0, 0.3, 0.8).astype(np.float32)
+    out = Denoiser()(rgb, albedo, normal, albedo, shading_guide(sun, albedo, np.full(3, 0.1, np.float32)))
+    np.testing.assert_allclose(out[:, :20], 0.4, rtol=0.02)
+    np.testing.assert_allclose(out[:, 28:], 0.8, rtol=0.02)
