@@ -16,8 +16,8 @@ import numpy as np
 
 from render.backend.renderer import Renderer, choose_variant
 from render.backend.scene import GUIDE_SPP, mesh_key, scene_dict
-from render.frames.denoise import Denoiser, shading_guide
-from render.frames.passes import denoisable_beauty
+from render.frames.denoise import Denoiser
+from render.frames.passes import denoisable_beauty, denoise_beauty
 from render.frames.sequence import Plan
 from render.geometry.skinning import pose_part, skin_matrices
 
@@ -108,10 +108,8 @@ class BeautyFrame:
             renderer.set_mesh(key, positions, normals)
         renderer.set_camera(self._inputs.origin, self._inputs.target)
         if denoise and guides == "demodulated":
-            inputs = denoisable_beauty(renderer, int(seed), int(spp), GUIDE_SPP, {})
-            rgb = np.ascontiguousarray(inputs["beauty"][..., :3])
-            clean = self._denoiser(rgb, inputs["albedo"], inputs["normal"], inputs["sample_albedo"],
-                                   shading_guide(inputs["sun"], inputs["albedo"], renderer.sky_radiance))
+            clean = denoise_beauty(self._denoiser, renderer,
+                                   denoisable_beauty(renderer, int(seed), int(spp), GUIDE_SPP, {}))
         else:
             rgba, _ = renderer.render_beauty(int(seed), spp=int(spp))
             rgb = np.ascontiguousarray(rgba[..., :3], dtype=np.float32)

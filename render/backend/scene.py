@@ -49,7 +49,8 @@ puts the texture back into the demodulated beauty (:mod:`render.frames.denoise`)
 so its antialiasing is the picture's: at 320x180, 16 spp, RMSE against 1024
 spp over 64 spp raw, bench shot / ``centipede_circle``: 1.23 / 2.00 with 16
 guide samples, 1.10 / 1.80 with 64, 1.09 / 1.79 with 256 (before the shading
-guide). The pass costs about a sixth of a 64-spp beauty."""
+guide). The passes (albedo and normals, sunlight) cost about half a 64-spp
+beauty (bench shot, 640x360: 1.0-1.1 s against 2.1 s)."""
 NEAR_CLIP, FAR_CLIP = 1e-3, 1e3
 """The sensors' clipping distances, metres."""
 ID_GRID = 4

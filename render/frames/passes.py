@@ -42,7 +42,7 @@ from render.geometry.exoskeleton import CreatureMesh
 from render.geometry.skinning import pose_part, skin_matrices
 from rig.skeleton import Rig
 
-__all__ = ["denoisable_beauty", "pose_creature", "render_frame"]
+__all__ = ["denoisable_beauty", "denoise_beauty", "pose_creature", "render_frame"]
 
 
 def pose_creature(renderer: Renderer, rig: Rig, mesh: CreatureMesh, world: np.ndarray) -> float:
@@ -85,13 +85,16 @@ def denoisable_beauty(renderer: Renderer, seed: int, spp: int, guide_spp: int, t
     return {"beauty": rgba, "sample_albedo": own_albedo, "albedo": albedo, "normal": normal, "sun": sun}
 
 
-def _blurred_beauty(renderer, rig, mesh, blur: MotionBlur, i: int, frame: int, spp: int, timings: dict,
-                    want_aux: bool):
-    """Mean beauty (H, W, 4) over the time samples of frame index ``i``, and the denoiser's inputs or None.
+def denoise_beauty(denoiser: Denoiser, renderer: Renderer, inputs: dict) -> np.ndarray | None:
+    """The denoised beauty (H, W, 3) from :func:`denoisable_beauty`'s ``inputs``, or None if the denoiser failed."""
+    return denoiser(inputs["beauty"][..., :3], inputs["albedo"], inputs["normal"], inputs["sample_albedo"],
+                    shading_guide(inputs["sun"], inputs["albedo"], renderer.sky_radiance))
 
-    The inputs are the means of the guide pass's albedo, normal and sunlight and of the beauty samples'
-    own albedo, each (H, W, 3).
-    """
+
+def _blurred_beauty(renderer, rig, mesh, blur: MotionBlur, i: int, frame: int, spp: int, timings: dict,
+                    want_aux: bool) -> dict:
+    """The means over the time samples of frame index ``i``: ``beauty`` (H, W, 4) and, with ``want_aux``,
+    the rest of :func:`denoisable_beauty`'s keys."""
     n = blur.spp_per_sample(spp)
     guide_spp = max(1, GUIDE_SPP // blur.samples)
     sums: dict = {}
@@ -107,13 +110,7 @@ def _blurred_beauty(renderer, rig, mesh, blur: MotionBlur, i: int, frame: int, s
             rgba, more = renderer.render_beauty(sample_seed(frame, j), spp=n)
             _add(timings, more)
             _accumulate(sums, beauty=rgba)
-    means = {name: (total / blur.samples).astype(np.float32) for name, total in sums.items()}
-    if not want_aux:
-        return means["beauty"], None
-    return means["beauty"], tuple(means[name] for name in _AUX)
-
-
-_AUX = ("albedo", "normal", "sample_albedo", "sun")
+    return {name: (total / blur.samples).astype(np.float32) for name, total in sums.items()}
 
 
 def render_frame(renderer: Renderer, plan, frame: int, denoiser: Denoiser | None = None,
@@ -148,19 +145,17 @@ def render_frame(renderer: Renderer, plan, frame: int, denoiser: Denoiser | None
     if blur is None and denoiser is None:
         rgba, more = renderer.render_beauty(seed=frame)
         _add(timings, more)
+        inputs = {"beauty": rgba}
     elif blur is None:
         inputs = denoisable_beauty(renderer, frame, int(plan.shot.render.spp), GUIDE_SPP, timings)
-        rgba, aux = inputs["beauty"], tuple(inputs[name] for name in _AUX)
     else:
-        rgba, aux = _blurred_beauty(renderer, plan.rig, plan.mesh, blur, i, frame, plan.shot.render.spp, timings,
-                                    want_aux=denoiser is not None)
-    images = FrameImages(rgba=rgba, depth=ids.depth, normal=normal, albedo=albedo, part_id=ids.part_id,
+        inputs = _blurred_beauty(renderer, plan.rig, plan.mesh, blur, i, frame, plan.shot.render.spp, timings,
+                                 want_aux=denoiser is not None)
+    images = FrameImages(rgba=inputs["beauty"], depth=ids.depth, normal=normal, albedo=albedo, part_id=ids.part_id,
                          joint_id=ids.joint_id, matte=ids.matte, cryptomatte=ids.cryptomatte)
     if denoiser is not None:
         start = time.perf_counter()
-        guide_albedo, guide_normal, sample_albedo, sun = aux
-        clean = denoiser(images.rgba[..., :3], guide_albedo, guide_normal, sample_albedo,
-                         shading_guide(sun, guide_albedo, renderer.sky_radiance))
+        clean = denoise_beauty(denoiser, renderer, inputs)
         if clean is not None:
             images.raw_rgb = np.ascontiguousarray(images.rgba[..., :3])
             images.rgba = np.concatenate([clean, images.rgba[..., 3:]], axis=-1)
