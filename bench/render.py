@@ -24,12 +24,13 @@ default Mitsuba's raw RMSE at ``--spp``; log-log interpolation) and the
 ratios; a Mitsuba | Cycles PNG goes to ``--vs-out``.
 
 ``--denoise-check`` (optional) measures only the denoiser's goal instead: on
-the bench shot and the shipped scenes ``centipede_circle``, ``millipede_walk``,
-``centipede_strike`` and ``centipede_run`` (``--check-shots``; one frame each,
-no motion blur, at ``--resolution``), the RMSE against a ``--ref-spp`` reference of the
-raw beauty at 64 and 16 spp and of the 16 spp beauty denoised demodulated by
-its samples' albedo (as frames are) and as it is with the guide pass's albedo
-and normals (as before), the median over ``--seeds`` seeds, and the ratio denoised 16 / raw 64 (goal: < 1).
+the bench shot and the shipped scenes (``--check-shots``; one frame each, no
+motion blur, at ``--resolution``), the RMSE against a ``--ref-spp`` reference
+of the raw beauty at 64 and 16 spp and of the 16 spp beauty denoised as frames
+are (the sun's direct light split off, :mod:`render.frames.denoise`) and as it
+is with the guide pass's albedo and normals, the median over ``--seeds``
+seeds, the ratio denoised 16 / raw 64 (goal: < 1) and the seconds per frame
+of raw 64 and of denoised 16 (all passes and OIDN).
 """
 
 from __future__ import annotations
@@ -319,10 +320,11 @@ def vs_cycles(args) -> int:
 
 # --------------------------------------------------------------------------- --denoise-check
 
-CHECK_SCENES = {"bench": 12, "centipede_circle": 10, "millipede_walk": 10, "centipede_strike": 10, "centipede_run": 10}
+CHECK_SCENES = {"bench": 12, "centipede_circle": 10, "millipede_walk": 10, "centipede_strike": 10, "centipede_run": 10,
+                "millipede_lift": 10, "millipede_stop_backup": 10}
 """Shot and frame of each ``--denoise-check`` row: the bench shot and shipped scenes (``centipede_run``: a terrain,
-no grid lines)."""
-CHECK_CONFIGS = ("raw 64", "raw 16", "OIDN 16 (demodulated)", "OIDN 16 (guide pass)")
+no grid lines; the denoiser was designed on the first four and only measured on the rest)."""
+CHECK_CONFIGS = ("raw 64", "raw 16", "OIDN 16 (sun split)", "OIDN 16 (as it is)")
 
 
 def check_shot(name: str, out_dir: str, frames: int, width: int, height: int, variant: str) -> Shot:
@@ -338,14 +340,14 @@ def check_shot(name: str, out_dir: str, frames: int, width: int, height: int, va
 
 
 def denoise_check(args) -> int:
-    """RMSE of 16 spp denoised against 64 spp raw on three shots; prints a table of medians and ratios."""
+    """RMSE of 16 spp denoised against 64 spp raw on the check shots; prints a table of medians and ratios."""
     from bench.support import BeautyFrame, frame_inputs
 
     width, height = args.resolution
     print(f"denoiser goal: 16 spp + OIDN under 64 spp raw; RMSE against {args.ref_spp} spp (in passes of "
           f"{_MITSUBA_PASS_SPP}), {width}x{height}, no motion blur, median of {args.seeds} seeds")
-    print(f"{'shot':<18} {'frame':>5} | " + " | ".join(f"{c:>20}" for c in CHECK_CONFIGS)
-          + " | OIDN 16 / raw 64 (demodulated, guide)")
+    print(f"{'shot':<22} {'frame':>5} | " + " | ".join(f"{c:>20}" for c in CHECK_CONFIGS)
+          + " | OIDN 16 / raw 64 (sun split, as it is) | s/frame raw 64, OIDN 16")
     ratios = []
     for name in args.check_shots:
         frame = CHECK_SCENES[name]
@@ -356,17 +358,21 @@ def denoise_check(args) -> int:
         ref = sum(beauty.render(args.ref_spp // passes, seed=100_000 + k)[0].astype(np.float64)
                   for k in range(passes)) / passes
         errors = {c: [] for c in CHECK_CONFIGS}
+        seconds = {"raw 64": [], "OIDN 16 (sun split)": []}
         for seed in range(1, args.seeds + 1):
-            errors["raw 64"].append(_rmse(beauty.render(64, seed=1000 + seed)[0], ref))
-            errors["raw 16"].append(_rmse(beauty.render(16, seed=seed)[0], ref))
-            errors["OIDN 16 (demodulated)"].append(_rmse(beauty.render(16, seed=seed, denoise=True)[0], ref))
-            errors["OIDN 16 (guide pass)"].append(_rmse(beauty.render(16, seed=seed, denoise=True, guides="guide")[0],
-                                                        ref))
+            runs = {"raw 64": beauty.render(64, seed=1000 + seed), "raw 16": beauty.render(16, seed=seed),
+                    "OIDN 16 (sun split)": beauty.render(16, seed=seed, denoise=True),
+                    "OIDN 16 (as it is)": beauty.render(16, seed=seed, denoise=True, guides="guide")}
+            for config, (rgb, took) in runs.items():
+                errors[config].append(_rmse(rgb, ref))
+                if config in seconds:
+                    seconds[config].append(took)
         m = {c: statistics.median(v) for c, v in errors.items()}
-        ratio = (m["OIDN 16 (demodulated)"] / m["raw 64"], m["OIDN 16 (guide pass)"] / m["raw 64"])
+        ratio = (m["OIDN 16 (sun split)"] / m["raw 64"], m["OIDN 16 (as it is)"] / m["raw 64"])
         ratios.append(ratio[0])
-        print(f"{name:<18} {frame:>5} | " + " | ".join(f"{m[c]:>20.5f}" for c in CHECK_CONFIGS)
-              + f" | {ratio[0]:.2f}, {ratio[1]:.2f}")
+        took = [statistics.median(v) for v in seconds.values()]
+        print(f"{name:<22} {frame:>5} | " + " | ".join(f"{m[c]:>20.5f}" for c in CHECK_CONFIGS)
+              + f" | {ratio[0]:.2f}, {ratio[1]:.2f} | {took[0]:.2f}, {took[1]:.2f}", flush=True)
     verdict = "met" if max(ratios) < 1 else "NOT met"
     print(f"goal (OIDN 16 / raw 64 < 1 on every shot): {verdict}; worst {max(ratios):.2f}")
     return 0

@@ -79,7 +79,7 @@ class BeautyFrame:
         self._renderer = Renderer(inputs.scene, spp=1, aov_spp=aov_spp)
         self._denoiser = Denoiser()
 
-    def render(self, spp: int, seed: int, denoise: bool = False, guides: str = "demodulated") -> tuple[np.ndarray, float]:
+    def render(self, spp: int, seed: int, denoise: bool = False, guides: str = "split") -> tuple[np.ndarray, float]:
         """Beauty pass of the frame, denoised with OIDN when asked.
 
         The meshes are written again before every render, so that the time
@@ -91,8 +91,8 @@ class BeautyFrame:
         denoise : bool; also render the guide passes (albedo, normals, sunlight) and run
             :class:`render.frames.denoise.Denoiser` on the beauty, as
             ``render.denoise: oidn`` does
-        guides : ``"demodulated"`` (the beauty divided by its samples' own
-            albedo, guided by the guide pass: as frames are denoised),
+        guides : ``"split"`` (the sun's direct light split off and the rest
+            demodulated by its samples' own albedo: as frames are denoised),
             ``"guide"`` (the beauty itself, guided by the guide pass) or
             ``"aov"`` (the beauty itself, guided by the AOV pass's regular strata)
 
@@ -107,9 +107,8 @@ class BeautyFrame:
         for key, (positions, normals) in self._inputs.posed.items():
             renderer.set_mesh(key, positions, normals)
         renderer.set_camera(self._inputs.origin, self._inputs.target)
-        if denoise and guides == "demodulated":
-            clean = denoise_beauty(self._denoiser, renderer,
-                                   denoisable_beauty(renderer, int(seed), int(spp), GUIDE_SPP, {}))
+        if denoise and guides == "split":
+            clean = denoise_beauty(self._denoiser, denoisable_beauty(renderer, int(seed), int(spp), GUIDE_SPP, {}))
         else:
             rgba, _ = renderer.render_beauty(int(seed), spp=int(spp))
             rgb = np.ascontiguousarray(rgba[..., :3], dtype=np.float32)

@@ -38,12 +38,11 @@ def _rmse(a, b) -> float:
 
 
 @pytest.mark.parametrize("shutter", [0.0, 0.5])
-def test_denoising_lowers_the_error_on_an_untuned_shot(tmp_path, shutter):
-    """``scenes/millipede_lift.yaml`` (nothing was tuned or measured on it), frame 10 at 320x180, against 256 spp.
+def test_denoised_16_spp_beats_raw_64_spp_on_an_untuned_shot(tmp_path, shutter):
+    """The issue's goal on ``scenes/millipede_lift.yaml`` (nothing was designed or tuned on it), frame 10 at
+    320x180, against 256 spp: 16 spp denoised under 64 spp raw, and well under 16 spp raw.
 
-    Sharp and motion-blurred (4 time samples, the reference too, so both see the same times). The issue's
-    goal, 16 spp denoised under 64 spp raw, is met on two shots of five (``bench/render.py --denoise-check``
-    prints it); this test keeps what holds everywhere, a much lower error at equal spp.
+    Sharp and motion-blurred (4 time samples, the references too, so all see the same times).
     """
     base = load_shot("scenes/millipede_lift.yaml").shot.model_dump(mode="json")
 
@@ -56,9 +55,13 @@ def test_denoising_lowers_the_error_on_an_untuned_shot(tmp_path, shutter):
         return read_exr(report.paths[0])
 
     reference = _rgb(frame("ref", 256, "none"))
+    raw64 = _rgb(frame("raw64", 64, "none"))
     denoised = frame("oidn16", 16, "oidn")
-    raw, clean = _rgb(denoised, "raw."), _rgb(denoised)
-    assert _rmse(clean, reference) < 0.7 * _rmse(raw, reference)  # 0.56 sharp and blurred
+    raw16, clean = _rgb(denoised, "raw."), _rgb(denoised)
+    print(f"RMSE: 16 spp + OIDN {_rmse(clean, reference):.5f}, raw 64 {_rmse(raw64, reference):.5f}, "
+          f"raw 16 {_rmse(raw16, reference):.5f}")
+    assert _rmse(clean, reference) < 0.9 * _rmse(raw64, reference)
+    assert _rmse(clean, reference) < 0.5 * _rmse(raw16, reference)
 
 
 @pytest.fixture(scope="module")

@@ -1,11 +1,11 @@
-"""The denoiser's guides: jittered like the beauty, they resolve what it resolves, and denoise it better.
+"""The denoiser's inputs: guides jittered like the beauty, and the albedo and sunlight of the beauty's own samples.
 
 The AOV pass's regular 2x2 strata (the frame's ``N`` and ``albedo``) alias the
 ground's sub-pixel grid lines; OIDN, told its guides are clean, drew those
 aliased lines into the picture. The beauty divided by its own samples' albedo
-loses the texture's sampling noise, and the guide pass's sunlight shows OIDN
-the legs' shadows. The tests use ``scenes/centipede_strike.yaml``, a shot no
-setting was tuned on, at 96x54 (its grid lines are sub-pixel there).
+loses the texture's sampling noise; less the sunlight of its own samples it
+loses the noise of the sun's shadows. The tests use
+``scenes/centipede_strike.yaml`` at 96x54 (its grid lines are sub-pixel there).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from render.backend.renderer import Renderer, choose_variant  # noqa: E402
 from render.backend.scene import GUIDE_SPP, scene_dict  # noqa: E402
 from render.config.loader import load_shot  # noqa: E402
 from render.config.shot import Shot  # noqa: E402
-from render.frames.denoise import EPS, Denoiser, shading_guide  # noqa: E402
+from render.frames.denoise import EPS, Denoiser  # noqa: E402
 from render.frames.passes import pose_creature  # noqa: E402
 from render.frames.sequence import plan_shot  # noqa: E402
 
@@ -113,41 +113,70 @@ def test_demodulating_by_the_samples_own_albedo_cancels_the_textures_sampling_no
     assert relative_noise(shade_a, shade_b) < 0.5 * relative_noise(a, b)
 
 
-def test_the_shading_guide_shows_the_shadows_and_the_open_sky():
-    sun = np.zeros((2, 3, 3), np.float32)
-    sun[0] = 0.8  # lit row; the second row is in shadow
-    albedo = np.full((2, 3, 3), 0.4, np.float32)
-    sky = np.array([0.1, 0.1, 0.1], np.float32)
-    guide = shading_guide(sun, albedo, sky)
-    assert guide.min() >= 0 and guide.max() <= 1
-    lit, shadow = 0.8 / (0.4 + EPS) + 0.1, 0.1
-    np.testing.assert_allclose(guide[1] / guide[0], shadow / lit, rtol=1e-5)
-    np.testing.assert_allclose(guide[0], 1.0, rtol=1e-5)  # scaled by its 99th percentile
+def test_the_sunlight_of_the_beautys_own_samples_is_the_suns_share_of_the_beauty(frame):
+    """With the sun's radiance at 0 the path tracer draws the very same samples and loses the sun's light,
+    direct and bounced, noise and all: on open ground (where little bounces) the sunlight pass of the
+    beauty's own samples is nearly all of it, far closer to it than the same pass with other samples."""
+    key = "sun.emitter.radiance.value"
+    radiance = type(frame.params[key])(frame.params[key])
+    rgba, _ = frame.render_beauty(seed=5, spp=16)
+    frame.params[key] = type(radiance)(0.0)
+    try:
+        dark, _ = frame.render_beauty(seed=5, spp=16)
+    finally:
+        frame.params[key] = radiance
+        frame.params.update()
+    share = rgba[..., :3].astype(np.float64) - dark[..., :3]  # the sun's light in these samples
+    own, _ = frame.render_sunlight(seed=5, spp=16, own=True)
+    other, _ = frame.render_sunlight(seed=6, spp=16, own=True)
+    ground = _open_ground(frame)
+    assert _rmse(share[ground], own[ground]) < 0.25 * _rmse(other[ground], own[ground])  # 0.13 here
+    bounced = share - own  # the sun's light off the creature and the ground, and its BSDF-sampled hits
+    assert 0 <= float(bounced.mean()) < 0.02 * float(own.mean())
 
 
-def test_demodulated_and_shading_guided_denoising_beats_denoising_the_beauty(frame, reference):
-    """On ``centipede_strike`` (not tuned on): at 16 spp, RMSE against 256 spp, two seeds."""
+def test_splitting_off_the_sun_and_demodulating_beats_denoising_the_beauty_as_it_is(frame, reference):
+    """At 16 spp, RMSE against 256 spp, two seeds."""
     denoise = Denoiser()
-    demodulated, plain = [], []
+    split, plain = [], []
     for seed in (1, 2):
         rgba, _, own_albedo, _ = frame.render_beauty_aov(seed=seed, spp=16)
+        own_sun, _ = frame.render_sunlight(seed=seed, spp=16, own=True)
         normal, albedo, sun, _ = frame.render_guides(seed=seed)
-        shading = shading_guide(sun, albedo, frame.sky_radiance)
-        demodulated.append(_rmse(denoise(rgba[..., :3], albedo, normal, own_albedo, shading), reference))
+        split.append(_rmse(denoise(rgba[..., :3], albedo, normal, own_albedo, own_sun, sun), reference))
         plain.append(_rmse(denoise(rgba[..., :3], albedo, normal), reference))
     assert denoise.failure is None
-    assert sum(demodulated) < 0.95 * sum(plain)  # 0.92 here; 0.72-0.84 at 320x180 on five shots
+    print(f"RMSE split / as it is: {sum(split) / sum(plain):.3f}")
+    assert sum(split) < 0.8 * sum(plain)
 
 
 def test_demodulating_keeps_what_has_no_albedo_and_a_flat_textured_ground():
-    """Left: ground of albedo 0.5 lit to 0.4; right: sky (albedo 0) of 0.8. Noise-free, so OIDN must give it back."""
+    """Left: ground of albedo 0.5 lit to 0.4 (0.3 of it the sun's); right: sky (albedo 0) of 0.8. Noise-free,
+    so OIDN must give it back."""
     rgb = np.zeros((32, 48, 3), np.float32)
     albedo = np.zeros_like(rgb)
     rgb[:, :24], albedo[:, :24] = 0.4, 0.5
     rgb[:, 24:] = 0.8
     normal = np.zeros_like(rgb)
     normal[:, :24, 1] = 1.0
-    sun = np.where(albedo > 0, 0.3, 0.8).astype(np.float32)
-    out = Denoiser()(rgb, albedo, normal, albedo, shading_guide(sun, albedo, np.full(3, 0.1, np.float32)))
+    sun = np.where(albedo > 0, 0.3, 0.0).astype(np.float32)
+    out = Denoiser()(rgb, albedo, normal, albedo, sun, sun)
     np.testing.assert_allclose(out[:, :20], 0.4, rtol=0.02)
     np.testing.assert_allclose(out[:, 28:], 0.8, rtol=0.02)
+
+
+def test_the_suns_light_is_swapped_exactly_and_what_goes_negative_is_kept():
+    """The beauty's own sunlight comes out and the guide pass's goes in, pixel for pixel; where the beauty
+    holds less than its own sunlight (a sun sample weighted below 1 by MIS) the difference is kept."""
+    rgb = np.full((32, 48, 3), 0.4, np.float32)
+    albedo = np.full_like(rgb, 0.5)
+    normal = np.zeros_like(rgb)
+    normal[..., 1] = 1.0
+    own_sun = np.full_like(rgb, 0.3)
+    own_sun[:, 24:] = 0.5  # 0.1 more than the beauty holds
+    guide_sun = np.full_like(rgb, 0.25)
+    guide_sun[:16] = 0.35
+    out = Denoiser()(rgb, albedo, normal, albedo, own_sun, guide_sun)
+    expected = rgb - own_sun + guide_sun
+    np.testing.assert_allclose(out[2:-2, 2:22], expected[2:-2, 2:22], atol=0.01)
+    np.testing.assert_allclose(out[2:-2, 26:], expected[2:-2, 26:], atol=0.01)

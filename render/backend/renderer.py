@@ -184,9 +184,9 @@ class Renderer:
 
     - beauty: the scene's path tracer with its sensor ``camera`` (box filter,
       so that every sample lands in one pixel and sums are deterministic);
-      when denoising (:meth:`render_beauty_aov`) the AOV pass through the
-      same sensor, seed and spp adds the albedo and normals of the very same
-      samples;
+      when denoising (:meth:`render_beauty_aov`) the AOV pass and the
+      sunlight pass through the same sensor, seed and spp add the albedo,
+      normals and direct sunlight of the very same samples;
     - AOV: the ``aov`` integrator only (shading normal, albedo) with the
       sensor ``camera_aux`` (box filter, regular strata) at ``aov_spp``;
     - guides (when denoising, :meth:`render_guides`): the same AOVs, and the
@@ -217,8 +217,6 @@ class Renderer:
 
         self._mi = mi
         self.spp = spp
-        sky = scene.get("sky", {}).get("radiance", {}).get("value", (0.0, 0.0, 0.0))
-        self.sky_radiance = np.asarray(sky, dtype=np.float32)  # (3,); the denoiser's shading guide adds it
         self.aov_spp = aov_spp
         self.scene = mi.load_dict(_to_mitsuba(scene, mi), optimize=False)
         self.params = mi.traverse(self.scene)
@@ -351,11 +349,17 @@ class Renderer:
         timings["aov"] += more["aov"]
         return normal, albedo, sun, timings
 
-    def render_sunlight(self, seed: int, spp: int | None = None) -> tuple[np.ndarray, dict]:
-        """The sun's direct light at the first hit, with its shadows, through ``camera_guide`` at ``spp``.
+    def render_sunlight(self, seed: int, spp: int | None = None, own: bool = False) -> tuple[np.ndarray, dict]:
+        """The sun's direct light at the first hit, with its shadows, at ``spp`` (default ``GUIDE_SPP``).
 
         Mitsuba's ``direct`` integrator with one emitter sample and no BSDF sample: the sky, whose
-        sampling weight is 0, is left out (but shows where a ray sees it).
+        sampling weight is 0, is left out (but shows where a ray sees it). Through ``camera_guide``, or
+        with ``own`` through the beauty's sensor: with the beauty's seed and spp this pass sees the
+        beauty's own samples, and as the path tracer draws its first emitter sample from the sample
+        dimension the ``direct`` integrator draws its one from, it is the sun's direct light *in* the
+        beauty, its sampling noise included (the path tracer weights that sample by MIS against BSDF
+        samples that hit the sun, which on diffuse and rough surfaces is 1 to within a hair; the
+        denoiser keeps whatever differs, :mod:`render.frames.denoise`).
 
         Returns
         -------
@@ -365,8 +369,9 @@ class Renderer:
         timings = {"update": self._update()}
         start = time.perf_counter()
         spp = GUIDE_SPP if spp is None else int(spp)
-        sun = np.array(self._mi.render(self.scene, sensor=self._camera_guide, integrator=self._sun, seed=seed,
-                                       spp=spp), dtype=np.float32)
+        sensor = self._camera if own else self._camera_guide
+        sun = np.array(self._mi.render(self.scene, sensor=sensor, integrator=self._sun, seed=seed, spp=spp),
+                       dtype=np.float32)
         timings["aov"] = time.perf_counter() - start
         return np.ascontiguousarray(sun[..., :3]), timings
 

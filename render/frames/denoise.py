@@ -1,31 +1,41 @@
 """Denoising the beauty with Intel Open Image Denoise (``pyoidn``, on the CPU).
 
 ``render.denoise: oidn`` runs OIDN's ``RT`` filter (HDR, high quality,
-``cleanAux``) on the linear beauty *demodulated* by its albedo, as frames are
-denoised (:meth:`Denoiser.__call__` with ``sample_albedo``):
+``cleanAux``) on the part of the linear beauty that is not the sun's direct
+light, *demodulated* by its albedo, as frames are denoised
+(:meth:`Denoiser.__call__` with ``sample_albedo``, ``sample_sun`` and ``sun``):
 
-1. the beauty ``c`` is divided by the albedo ``a_s`` of its own samples
-   (:meth:`render.backend.Renderer.render_beauty_aov`), ``e = c / (a_s + EPS)``:
-   on the ground ``c`` is a texture times a smooth irradiance, and since
-   ``a_s`` is averaged over the very same sub-pixel positions, the texture's
-   sampling noise (the sub-pixel grid lines) cancels wherever the light is
-   smooth across the pixel;
-2. OIDN denoises ``e``, guided by the normals and, in place of the albedo it
-   no longer holds, the shading of the open ground (:func:`shading_guide`:
-   the guide pass's direct sunlight, demodulated, plus the open sky): the
-   shadows of thin legs are detail OIDN cannot tell from noise in a 16-spp
-   beauty, and the guide shows where they are;
-3. the result is multiplied by the guide pass's albedo ``a_g + EPS``
-   (:data:`render.backend.scene.GUIDE_SPP` jittered samples, box filtered),
-   which puts the texture back with the guide pass's antialiasing.
+1. the sun's direct light of the beauty's own samples ``s_b`` (the sunlight
+   pass through the beauty's sensor with its seed and spp,
+   :meth:`render.backend.Renderer.render_sunlight` with ``own``) is taken out
+   of the beauty ``c``: ``r = c - s_b`` is the sky's light and what bounces,
+   and it has lost the noise of the sun's shadows, which were most of the
+   noise OIDN could not remove (it takes the legs' shadows for detail);
+2. ``r`` is divided by the albedo ``a_s`` of its own samples
+   (:meth:`render.backend.Renderer.render_beauty_aov`), ``e = r / (a_s + EPS)``:
+   on the ground ``r`` is a texture times a smooth light, and since ``a_s``
+   is averaged over the very same sub-pixel positions, the texture's
+   sampling noise (the sub-pixel grid lines) cancels;
+3. OIDN denoises ``e``, guided by the normals and a flat albedo (``e`` has
+   none left); the result is multiplied by the guide pass's albedo
+   ``a_g + EPS`` (:data:`render.backend.scene.GUIDE_SPP` jittered samples,
+   box filtered), which puts the texture back with that pass's antialiasing;
+4. the sun's direct light ``s_g`` of the guide pass (``GUIDE_SPP`` samples of
+   its own) is added back, as rendered: ``c - s_b + s_g`` has the beauty's
+   expectation, with the sun's share of the noise of ``GUIDE_SPP`` samples,
+   and the ``direct`` integrator's sample costs about a third of the path
+   tracer's. OIDN is not given it: denoising it too raised the error
+   (``bench/render.py --denoise-check``). Where ``r`` is negative (where the
+   path tracer weights its sun sample below 1 by MIS) that part is kept as
+   it is, undenoised.
 
-Against denoising the beauty itself, guided by albedo and normals, this
-lowers the RMSE against 1024 spp at 16 spp by 24-25 % at 640x360 on four
-shots and 16-28 % at 320x180 on five (``bench/render.py --denoise-check``):
-OIDN no longer has to tell the texture's sampling noise from the texture,
-nor the legs' shadows from noise. Where nothing is hit (``a = 0``)
-the ``EPS`` leaves the beauty as it is. Without ``sample_albedo`` the beauty
-is denoised as it is, guided by ``albedo`` and ``normal``.
+At 16 spp this makes the RMSE against 1024 spp lower than the raw beauty's at
+64 spp on every shot measured: 0.56-0.85x at 640x360 on five shots, where
+denoising the demodulated beauty with a sunlight guide gave 0.80-1.25x
+(``bench/render.py --denoise-check``; the numbers are in the README). Where
+nothing is hit (``a = 0``) the ``EPS`` leaves the beauty as it is. Without
+``sample_albedo`` the beauty is denoised as it is, guided by ``albedo`` and
+``normal``; without ``sample_sun`` and ``sun`` the sun stays in it.
 
 OIDN is told its guides are clean (``cleanAux``): they have no sampling noise
 but at edges, and with the beauty denoised as it is that beat both noisy-aux
@@ -50,7 +60,7 @@ import warnings
 
 import numpy as np
 
-__all__ = ["EPS", "PAD", "DenoiseWarning", "Denoiser", "shading_guide"]
+__all__ = ["EPS", "PAD", "DenoiseWarning", "Denoiser"]
 
 PAD = 16
 """Pixels of mirrored margin around the images while OIDN denoises them."""
@@ -61,25 +71,6 @@ surfaces and leaves pixels where nothing is hit (albedo 0) as they are."""
 
 def _padded(image: np.ndarray, pad: int) -> np.ndarray:
     return np.ascontiguousarray(np.pad(image, ((pad, pad), (pad, pad), (0, 0)), mode="reflect"), dtype=np.float32)
-
-
-def shading_guide(sun: np.ndarray, albedo: np.ndarray, sky: np.ndarray) -> np.ndarray:
-    """The shading the demodulated beauty would have under an open sky, scaled into [0, 1] for OIDN.
-
-    Parameters
-    ----------
-    sun : array, shape (H, W, 3); the guide pass's direct sunlight (with its shadows)
-    albedo : array, shape (H, W, 3); the guide pass's albedo
-    sky : array, shape (3,); the constant sky's radiance (what open ground adds to the sun, demodulated)
-
-    Returns
-    -------
-    array of float32, shape (H, W, 3); divided by its 99th percentile and clipped to [0, 1]
-    """
-    shade = np.maximum(np.nan_to_num(sun), 0.0) / (np.clip(np.nan_to_num(albedo), 0.0, 1.0) + EPS)
-    shade = shade + np.asarray(sky, dtype=np.float64)
-    scale = float(np.percentile(shade, 99))
-    return np.clip(shade / scale if scale > 0 else shade, 0.0, 1.0).astype(np.float32)
 
 
 class DenoiseWarning(UserWarning):
@@ -136,7 +127,8 @@ class Denoiser:
                       stacklevel=3)
 
     def __call__(self, rgb: np.ndarray, albedo: np.ndarray, normal: np.ndarray,
-                 sample_albedo: np.ndarray | None = None, shading: np.ndarray | None = None) -> np.ndarray | None:
+                 sample_albedo: np.ndarray | None = None, sample_sun: np.ndarray | None = None,
+                 sun: np.ndarray | None = None) -> np.ndarray | None:
         """The denoised beauty, or None once the denoiser is missing or has failed.
 
         Parameters
@@ -146,8 +138,9 @@ class Denoiser:
         normal : array, shape (H, W, 3); world-space unit normals (0 where nothing is hit)
         sample_albedo : array, shape (H, W, 3), optional; the albedo of ``rgb``'s own samples:
             when given, ``rgb`` is demodulated by it, denoised and remodulated by ``albedo``
-        shading : array, shape (H, W, 3), optional; :func:`shading_guide`, OIDN's guide in
-            place of the albedo when demodulating (default: a flat one)
+        sample_sun, sun : arrays, shape (H, W, 3), optional; the sun's direct light of ``rgb``'s own
+            samples and of the guide pass's: when both are given, ``sample_sun`` is taken out of
+            ``rgb`` before denoising and ``sun`` is added after
 
         Returns
         -------
@@ -164,12 +157,17 @@ class Denoiser:
             self._oidn = pyoidn
         h, w = rgb.shape[:2]
         pad = min(PAD, h - 1, w - 1)
-        color = np.maximum(np.nan_to_num(rgb, nan=0.0, posinf=0.0), 0.0)
+        color = np.nan_to_num(rgb, nan=0.0, posinf=0.0, neginf=0.0)
+        split_sun = sample_sun is not None and sun is not None
+        if split_sun:
+            color = color - np.nan_to_num(sample_sun, nan=0.0, posinf=0.0, neginf=0.0)
+        kept = np.minimum(color, 0.0)  # OIDN takes no negative light: this stays as it is
+        color = color - kept
         albedo = np.clip(np.nan_to_num(albedo), 0.0, 1.0)
         normal = _padded(np.clip(np.nan_to_num(normal), -1.0, 1.0), pad)
         if sample_albedo is not None:
             color = color / (np.clip(np.nan_to_num(sample_albedo), 0.0, 1.0) + EPS)
-            guide = np.ones_like(normal) if shading is None else _padded(np.clip(np.nan_to_num(shading), 0.0, 1.0), pad)
+            guide = np.ones_like(normal)
         else:
             guide = _padded(albedo, pad)
         try:
@@ -180,6 +178,9 @@ class Denoiser:
             return None
         if sample_albedo is not None:
             out = out * (albedo + EPS)
+        out = out + kept
+        if split_sun:
+            out = out + np.maximum(np.nan_to_num(sun, nan=0.0, posinf=0.0, neginf=0.0), 0.0)
         if not np.all(np.isfinite(out)):
             self._fail("the denoiser returned non-finite pixels")
             return None

@@ -10,12 +10,13 @@ motion blur, the beauty. With motion blur (:mod:`render.frames.motion_blur`):
    ``ceil(spp / T)`` samples per pixel, seeded by
    :func:`render.frames.motion_blur.sample_seed`; the beauty is their mean;
 3. when denoising, a guide pass per time sample too, with ``GUIDE_SPP / T``
-   jittered samples (at least one), whose mean albedo, normal and direct
-   sunlight guide the denoiser (they are blurred like the beauty, at the
-   cost of one guide pass), and the beauty passes also return the albedo of
-   their own samples
-   (:meth:`Renderer.render_beauty_aov`), by which the denoiser demodulates
-   the beauty (:mod:`render.frames.denoise`).
+   jittered samples (at least one), whose mean albedo and normal guide the
+   denoiser and whose direct sunlight replaces the beauty's (they are blurred
+   like the beauty, at the cost of one guide pass), and each beauty pass
+   comes with the albedo and the direct sunlight of its own samples
+   (:meth:`Renderer.render_beauty_aov`, :meth:`Renderer.render_sunlight`),
+   which the denoiser takes out before it denoises the rest
+   (:mod:`render.frames.denoise`).
 
 The denoiser's guides come from their own pass (:meth:`Renderer.render_guides`:
 jittered samples, box filter, like the beauty), not from the AOV pass whose
@@ -34,7 +35,7 @@ import numpy as np
 
 from render.backend.renderer import FrameImages, Renderer
 from render.backend.scene import GUIDE_SPP, mesh_key
-from render.frames.denoise import Denoiser, shading_guide
+from render.frames.denoise import Denoiser
 from render.frames.idpass import IdTables, render_id_pass
 from render.frames.motion_blur import MotionBlur, sample_seed
 from render.frames.shot_poses import frame_world
@@ -70,25 +71,28 @@ def _accumulate(sums: dict, **images: np.ndarray) -> None:
 def denoisable_beauty(renderer: Renderer, seed: int, spp: int, guide_spp: int, timings: dict) -> dict:
     """The beauty at ``spp`` and what the denoiser needs with it, each (H, W, 3) but ``beauty`` (H, W, 4).
 
-    Keys ``beauty``, ``sample_albedo`` (its samples' own albedo), ``albedo`` and ``normal`` (the guides)
-    and ``sun`` (the guide pass's sunlight). Where the beauty has at least ``guide_spp`` samples its own
-    AOV pass is the guide (with as many samples, both multijitter with one seed, they are the same pass).
+    Keys ``beauty``; ``sample_albedo`` and ``sample_sun``, the albedo and direct sunlight of its own
+    samples; ``albedo``, ``normal`` and ``sun``, the guide pass's, with ``guide_spp`` samples of their
+    own. Where the beauty has at least ``guide_spp`` samples, its own passes are the guides (with as
+    many samples, both multijitter with one seed, they would be the same passes).
     """
     rgba, own_normal, own_albedo, more = renderer.render_beauty_aov(seed, spp=spp)
     _add(timings, more)
+    own_sun, more = renderer.render_sunlight(seed, spp=spp, own=True)
+    _add(timings, more)
     if spp >= guide_spp:
-        normal, albedo = own_normal, own_albedo
-        sun, more = renderer.render_sunlight(seed, spp=guide_spp)
+        normal, albedo, sun = own_normal, own_albedo, own_sun
     else:
         normal, albedo, sun, more = renderer.render_guides(seed, spp=guide_spp)
-    _add(timings, more)
-    return {"beauty": rgba, "sample_albedo": own_albedo, "albedo": albedo, "normal": normal, "sun": sun}
+        _add(timings, more)
+    return {"beauty": rgba, "sample_albedo": own_albedo, "sample_sun": own_sun, "albedo": albedo,
+            "normal": normal, "sun": sun}
 
 
-def denoise_beauty(denoiser: Denoiser, renderer: Renderer, inputs: dict) -> np.ndarray | None:
+def denoise_beauty(denoiser: Denoiser, inputs: dict) -> np.ndarray | None:
     """The denoised beauty (H, W, 3) from :func:`denoisable_beauty`'s ``inputs``, or None if the denoiser failed."""
     return denoiser(inputs["beauty"][..., :3], inputs["albedo"], inputs["normal"], inputs["sample_albedo"],
-                    shading_guide(inputs["sun"], inputs["albedo"], renderer.sky_radiance))
+                    inputs["sample_sun"], inputs["sun"])
 
 
 def _blurred_beauty(renderer, rig, mesh, blur: MotionBlur, i: int, frame: int, spp: int, timings: dict,
@@ -155,7 +159,7 @@ def render_frame(renderer: Renderer, plan, frame: int, denoiser: Denoiser | None
                          joint_id=ids.joint_id, matte=ids.matte, cryptomatte=ids.cryptomatte)
     if denoiser is not None:
         start = time.perf_counter()
-        clean = denoise_beauty(denoiser, renderer, inputs)
+        clean = denoise_beauty(denoiser, inputs)
         if clean is not None:
             images.raw_rgb = np.ascontiguousarray(images.rgba[..., :3])
             images.rgba = np.concatenate([clean, images.rgba[..., 3:]], axis=-1)
