@@ -136,14 +136,15 @@ def test_the_sunlight_of_the_beautys_own_samples_is_the_suns_share_of_the_beauty
 
 
 def test_splitting_off_the_sun_and_demodulating_beats_denoising_the_beauty_as_it_is(frame, reference):
-    """At 16 spp, RMSE against 256 spp, two seeds."""
+    """At 16 spp, RMSE against 256 spp, two seeds; the beauty as it is gets the 64-sample guide pass."""
     denoise = Denoiser()
     split, plain = [], []
     for seed in (1, 2):
-        rgba, _, own_albedo, _ = frame.render_beauty_aov(seed=seed, spp=16)
+        rgba, own_normal, own_albedo, _ = frame.render_beauty_aov(seed=seed, spp=16)
         own_sun, _ = frame.render_sunlight(seed=seed, spp=16, own=True)
         normal, albedo, sun, _ = frame.render_guides(seed=seed)
-        split.append(_rmse(denoise(rgba[..., :3], albedo, normal, own_albedo, own_sun, sun), reference))
+        # as frames are denoised: the beauty's own albedo and normals, the sunlight pass's sun
+        split.append(_rmse(denoise(rgba[..., :3], own_albedo, own_normal, own_albedo, own_sun, sun), reference))
         plain.append(_rmse(denoise(rgba[..., :3], albedo, normal), reference))
     assert denoise.failure is None
     print(f"RMSE split / as it is: {sum(split) / sum(plain):.3f}")

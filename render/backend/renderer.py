@@ -189,9 +189,10 @@ class Renderer:
       normals and direct sunlight of the very same samples;
     - AOV: the ``aov`` integrator only (shading normal, albedo) with the
       sensor ``camera_aux`` (box filter, regular strata) at ``aov_spp``;
-    - guides (when denoising, :meth:`render_guides`): the same AOVs, and the
-      direct sunlight (``direct`` integrator), with the sensor ``camera_guide``
-      (box filter, multijitter) at ``GUIDE_SPP``;
+    - sunlight (when denoising, :meth:`render_sunlight`): the sun's direct
+      light (``direct`` integrator) with the sensor ``camera_guide`` (box
+      filter, multijitter) at ``GUIDE_SPP``; :meth:`render_guides` adds the
+      AOVs through it (the bench compares denoising with them);
     - id: the ``aov`` integrator's ``uv``, ``depth`` and ``position`` at 1 spp
       through the pixel centre (``camera_aux`` samples stratified without
       jitter), box filtered, so each pixel holds the exact ids and depth of
@@ -334,7 +335,7 @@ class Renderer:
         return self._aov_pass(self._camera_aux, seed, self.aov_spp if spp is None else spp)
 
     def render_guides(self, seed: int, spp: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
-        """The denoiser's guide passes: shading normal and albedo, and the direct sunlight
+        """Guide passes: shading normal and albedo, and the direct sunlight
         (:meth:`render_sunlight`), from jittered samples (``camera_guide``, multijitter, box filtered like
         the beauty) at ``spp`` (default :data:`render.backend.scene.GUIDE_SPP`), both with ``seed``.
 

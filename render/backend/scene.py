@@ -40,17 +40,16 @@ CAMERA_AUX = "camera_aux"
 CAMERA_IDS = "camera_ids"
 CAMERA_GUIDE = "camera_guide"
 GUIDE_SPP = 64
-"""Samples per pixel of the denoiser's guide pass (albedo, normals, sunlight; ``camera_guide``, jittered).
+"""Samples per pixel of the denoiser's sunlight pass (``camera_guide``, jittered, box filtered like the beauty).
 
-Its guides must resolve what the beauty's samples resolve: from the AOV pass's
-regular 2x2 strata (``camera_aux``) the ground's sub-pixel grid lines alias,
-and OIDN, told the guides are clean, draws the aliased lines. Its albedo also
-puts the texture back into the demodulated beauty (:mod:`render.frames.denoise`),
-so its antialiasing is the picture's: at 320x180, 16 spp, RMSE against 1024
-spp over 64 spp raw, bench shot / ``centipede_circle``: 1.23 / 2.00 with 16
-guide samples, 1.10 / 1.80 with 64, 1.09 / 1.79 with 256 (before the shading
-guide). The passes (albedo and normals, sunlight) cost about half a 64-spp
-beauty (bench shot, 640x360: 1.0-1.1 s against 2.1 s)."""
+Its sun's direct light replaces the beauty's (:mod:`render.frames.denoise`), so
+its noise is what the picture keeps of the sun's: RMSE of 16 spp denoised over
+64 spp raw at 640x360, ``centipede_strike`` / ``centipede_circle``: 0.84 / 0.80
+with 64 samples, 0.76 / 0.72 with 128. A 64-sample pass costs about 40 % of a
+64-spp beauty (0.66-0.74 s against 1.5-1.9 s): 128 would cost more than the
+samples it saves. (:meth:`render.backend.Renderer.render_guides` renders
+albedo and normals with it too, for the bench; frames take the beauty's own,
+which at 1 % more error save a pass of about 0.4 s.)"""
 NEAR_CLIP, FAR_CLIP = 1e-3, 1e3
 """The sensors' clipping distances, metres."""
 ID_GRID = 4
@@ -250,7 +249,7 @@ def scene_dict(shot: Shot, parts: Mapping[str, object], walk_bounds: np.ndarray)
         shot's sampler, box filter), ``camera_aux`` (AOV and id passes:
         stratified without jitter, box filter), ``camera_ids`` (id pass: a film
         ``ID_GRID`` times larger each way, one random sample per film pixel,
-        box filter), ``camera_guide`` (the denoiser's guide pass: multijitter at
+        box filter), ``camera_guide`` (the denoiser's sunlight pass: multijitter at
         :data:`GUIDE_SPP`, box filter, like the beauty), ``sky``, ``sun``, ``ground``
         (a plane at y = 0, or the mesh of ``motion.terrain``) and one ``creature_<group>`` mesh entry per group present.
 

@@ -11,23 +11,22 @@ light, *demodulated* by its albedo, as frames are denoised
    of the beauty ``c``: ``r = c - s_b`` is the sky's light and what bounces,
    and it has lost the noise of the sun's shadows, which were most of the
    noise OIDN could not remove (it takes the legs' shadows for detail);
-2. ``r`` is divided by the albedo ``a_s`` of its own samples
-   (:meth:`render.backend.Renderer.render_beauty_aov`), ``e = r / (a_s + EPS)``:
-   on the ground ``r`` is a texture times a smooth light, and since ``a_s``
+2. ``r`` is divided by the albedo ``a`` of its own samples
+   (:meth:`render.backend.Renderer.render_beauty_aov`), ``e = r / (a + EPS)``:
+   on the ground ``r`` is a texture times a smooth light, and since ``a``
    is averaged over the very same sub-pixel positions, the texture's
    sampling noise (the sub-pixel grid lines) cancels;
-3. OIDN denoises ``e``, guided by the normals and a flat albedo (``e`` has
-   none left); the result is multiplied by the guide pass's albedo
-   ``a_g + EPS`` (:data:`render.backend.scene.GUIDE_SPP` jittered samples,
-   box filtered), which puts the texture back with that pass's antialiasing;
-4. the sun's direct light ``s_g`` of the guide pass (``GUIDE_SPP`` samples of
-   its own) is added back, as rendered: ``c - s_b + s_g`` has the beauty's
-   expectation, with the sun's share of the noise of ``GUIDE_SPP`` samples,
-   and the ``direct`` integrator's sample costs about a third of the path
-   tracer's. OIDN is not given it: denoising it too raised the error
-   (``bench/render.py --denoise-check``). Where ``r`` is negative (where the
-   path tracer weights its sun sample below 1 by MIS) that part is kept as
-   it is, undenoised.
+3. OIDN denoises ``e``, guided by the normals of the same samples and a flat
+   albedo (``e`` has none left), and the result is multiplied by ``a + EPS``
+   again, which puts the texture back as the beauty's samples saw it;
+4. the sun's direct light ``s_g`` of a pass with samples of its own
+   (:data:`render.backend.scene.GUIDE_SPP` of them, jittered, box filtered)
+   is added, as rendered: ``c - s_b + s_g`` has the beauty's expectation
+   (a control variate), with the sun's share of the noise of ``GUIDE_SPP``
+   samples, and the ``direct`` integrator's sample costs well under half
+   the path tracer's. OIDN is not given it: denoising it too raised the
+   error. Where ``r`` is negative (where the path tracer weights its sun
+   sample below 1 by MIS) that part is kept as it is, undenoised.
 
 At 16 spp this makes the RMSE against 1024 spp lower than the raw beauty's at
 64 spp on every shot measured: 0.56-0.85x at 640x360 on five shots, where
@@ -134,7 +133,8 @@ class Denoiser:
         Parameters
         ----------
         rgb : array, shape (H, W, 3); linear, scene-referred
-        albedo : array, shape (H, W, 3); in [0, 1]; the guide pass's
+        albedo : array, shape (H, W, 3); in [0, 1]; OIDN's guide, or with ``sample_albedo`` what the
+            denoised light is multiplied by (frames give the beauty's own samples' albedo for both)
         normal : array, shape (H, W, 3); world-space unit normals (0 where nothing is hit)
         sample_albedo : array, shape (H, W, 3), optional; the albedo of ``rgb``'s own samples:
             when given, ``rgb`` is demodulated by it, denoised and remodulated by ``albedo``

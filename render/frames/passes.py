@@ -9,20 +9,17 @@ motion blur, the beauty. With motion blur (:mod:`render.frames.motion_blur`):
 2. one beauty pass per time sample, each with its pose and camera and
    ``ceil(spp / T)`` samples per pixel, seeded by
    :func:`render.frames.motion_blur.sample_seed`; the beauty is their mean;
-3. when denoising, a guide pass per time sample too, with ``GUIDE_SPP / T``
-   jittered samples (at least one), whose mean albedo and normal guide the
-   denoiser and whose direct sunlight replaces the beauty's (they are blurred
-   like the beauty, at the cost of one guide pass), and each beauty pass
-   comes with the albedo and the direct sunlight of its own samples
-   (:meth:`Renderer.render_beauty_aov`, :meth:`Renderer.render_sunlight`),
-   which the denoiser takes out before it denoises the rest
-   (:mod:`render.frames.denoise`).
+3. when denoising, each beauty pass comes with the albedo, normals and
+   direct sunlight of its own samples (:meth:`Renderer.render_beauty_aov`,
+   :meth:`Renderer.render_sunlight`), and a sunlight pass per time sample
+   with ``GUIDE_SPP / T`` jittered samples of its own (at least one) replaces
+   the beauty's sunlight; all are means over the time samples, so they are
+   blurred like the beauty (:mod:`render.frames.denoise`).
 
-The denoiser's guides come from their own pass (:meth:`Renderer.render_guides`:
-jittered samples, box filter, like the beauty), not from the AOV pass whose
-regular strata give the frame's ``N`` and ``albedo`` channels: guides that
-alias where the beauty does not (the ground's thin grid lines) are drawn into
-the denoised picture (see :data:`render.backend.scene.GUIDE_SPP`).
+The denoiser's albedo and normals come from the beauty's own samples, not
+from the AOV pass whose regular strata give the frame's ``N`` and ``albedo``
+channels: guides that alias where the beauty does not (the ground's thin
+grid lines) are drawn into the denoised picture.
 
 Everything is deterministic: the same shot and frame give the same pixels.
 """
@@ -71,27 +68,24 @@ def _accumulate(sums: dict, **images: np.ndarray) -> None:
 def denoisable_beauty(renderer: Renderer, seed: int, spp: int, guide_spp: int, timings: dict) -> dict:
     """The beauty at ``spp`` and what the denoiser needs with it, each (H, W, 3) but ``beauty`` (H, W, 4).
 
-    Keys ``beauty``; ``sample_albedo`` and ``sample_sun``, the albedo and direct sunlight of its own
-    samples; ``albedo``, ``normal`` and ``sun``, the guide pass's, with ``guide_spp`` samples of their
-    own. Where the beauty has at least ``guide_spp`` samples, its own passes are the guides (with as
-    many samples, both multijitter with one seed, they would be the same passes).
+    Keys ``beauty``; ``albedo``, ``normal`` and ``sample_sun``, the albedo, normals and direct sunlight
+    of its own samples; ``sun``, the sunlight pass's with ``guide_spp`` samples of its own (where the
+    beauty has at least as many, its own: both multijitter with one seed, they would be the same pass).
     """
-    rgba, own_normal, own_albedo, more = renderer.render_beauty_aov(seed, spp=spp)
+    rgba, normal, albedo, more = renderer.render_beauty_aov(seed, spp=spp)
     _add(timings, more)
     own_sun, more = renderer.render_sunlight(seed, spp=spp, own=True)
     _add(timings, more)
-    if spp >= guide_spp:
-        normal, albedo, sun = own_normal, own_albedo, own_sun
-    else:
-        normal, albedo, sun, more = renderer.render_guides(seed, spp=guide_spp)
+    sun = own_sun
+    if spp < guide_spp:
+        sun, more = renderer.render_sunlight(seed, spp=guide_spp)
         _add(timings, more)
-    return {"beauty": rgba, "sample_albedo": own_albedo, "sample_sun": own_sun, "albedo": albedo,
-            "normal": normal, "sun": sun}
+    return {"beauty": rgba, "albedo": albedo, "normal": normal, "sample_sun": own_sun, "sun": sun}
 
 
 def denoise_beauty(denoiser: Denoiser, inputs: dict) -> np.ndarray | None:
     """The denoised beauty (H, W, 3) from :func:`denoisable_beauty`'s ``inputs``, or None if the denoiser failed."""
-    return denoiser(inputs["beauty"][..., :3], inputs["albedo"], inputs["normal"], inputs["sample_albedo"],
+    return denoiser(inputs["beauty"][..., :3], inputs["albedo"], inputs["normal"], inputs["albedo"],
                     inputs["sample_sun"], inputs["sun"])
 
 
