@@ -28,7 +28,7 @@ the bench shot and the shipped scenes (``--check-shots``; one frame each, no
 motion blur, at ``--resolution``), the RMSE against a ``--ref-spp`` reference
 of the raw beauty at 64 and 16 spp and of the 16 spp beauty denoised as frames
 are (the sun's direct light split off, :mod:`render.frames.denoise`) and as it
-is with the guide pass's albedo and normals, the median over ``--seeds``
+is with 64-sample guide albedo and normals, the median over ``--seeds``
 seeds, the ratio denoised 16 / raw 64 (goal: < 1) and the seconds per frame
 of raw 64 and of denoised 16 (all passes and OIDN).
 """

@@ -88,12 +88,12 @@ class BeautyFrame:
         Parameters
         ----------
         spp, seed : int
-        denoise : bool; also render the guide passes (albedo, normals, sunlight) and run
+        denoise : bool; also render the passes the denoiser needs (albedo, normals, sunlight) and run
             :class:`render.frames.denoise.Denoiser` on the beauty, as
             ``render.denoise: oidn`` does
         guides : ``"split"`` (the sun's direct light split off and the rest
             demodulated by its samples' own albedo: as frames are denoised),
-            ``"guide"`` (the beauty itself, guided by the guide pass) or
+            ``"guide"`` (the beauty itself, guided by the 64-sample guide passes) or
             ``"aov"`` (the beauty itself, guided by the AOV pass's regular strata)
 
         Returns

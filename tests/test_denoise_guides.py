@@ -90,11 +90,12 @@ def test_the_beauty_with_its_aovs_is_the_beauty_as_rendered_and_at_equal_spp_the
     rgba, _ = frame.render_beauty(seed=3, spp=16)
     same, normal, albedo, _ = frame.render_beauty_aov(seed=3, spp=16)
     np.testing.assert_array_equal(same, rgba)
-    # with as many samples and one seed, the beauty's own AOV pass is the guide pass (both multijitter):
-    # render.frames.passes.denoisable_beauty renders it once
-    guide_normal, guide_albedo, _, _ = frame.render_guides(seed=3, spp=16)
+    # with as many samples and one seed, the beauty's own passes are the guide passes (both multijitter):
+    # render.frames.passes.denoisable_beauty does not render the sunlight twice
+    guide_normal, guide_albedo, guide_sun, _ = frame.render_guides(seed=3, spp=16)
     np.testing.assert_array_equal(albedo, guide_albedo)
     np.testing.assert_array_equal(normal, guide_normal)
+    np.testing.assert_array_equal(frame.render_sunlight(seed=3, spp=16, own=True)[0], guide_sun)
     _, converged, _, _ = frame.render_guides(seed=99, spp=CONVERGED_SPP)
     np.testing.assert_allclose(albedo.mean(axis=(0, 1)), converged.mean(axis=(0, 1)), rtol=0.02)
 
@@ -167,7 +168,7 @@ def test_demodulating_keeps_what_has_no_albedo_and_a_flat_textured_ground():
 
 
 def test_the_suns_light_is_swapped_exactly_and_what_goes_negative_is_kept():
-    """The beauty's own sunlight comes out and the guide pass's goes in, pixel for pixel; where the beauty
+    """The beauty's own sunlight comes out and the other pass's goes in, pixel for pixel; where the beauty
     holds less than its own sunlight (a sun sample weighted below 1 by MIS) the difference is kept."""
     rgb = np.full((32, 48, 3), 0.4, np.float32)
     albedo = np.full_like(rgb, 0.5)

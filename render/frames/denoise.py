@@ -29,8 +29,9 @@ light, *demodulated* by its albedo, as frames are denoised
    sample below 1 by MIS) that part is kept as it is, undenoised.
 
 At 16 spp this makes the RMSE against 1024 spp lower than the raw beauty's at
-64 spp on every shot measured: 0.56-0.85x at 640x360 on five shots, where
-denoising the demodulated beauty with a sunlight guide gave 0.80-1.25x
+64 spp on every shot measured: 0.58-0.86x at 640x360 and 0.67-0.98x at
+320x180 on seven shots, where denoising the demodulated beauty, sun and all,
+with a sunlight guide (the release before) gave 0.80-1.25x at 640x360 on five
 (``bench/render.py --denoise-check``; the numbers are in the README). Where
 nothing is hit (``a = 0``) the ``EPS`` leaves the beauty as it is. Without
 ``sample_albedo`` the beauty is denoised as it is, guided by ``albedo`` and
@@ -139,7 +140,7 @@ class Denoiser:
         sample_albedo : array, shape (H, W, 3), optional; the albedo of ``rgb``'s own samples:
             when given, ``rgb`` is demodulated by it, denoised and remodulated by ``albedo``
         sample_sun, sun : arrays, shape (H, W, 3), optional; the sun's direct light of ``rgb``'s own
-            samples and of the guide pass's: when both are given, ``sample_sun`` is taken out of
+            samples and of a pass with samples of its own: when both are given, ``sample_sun`` is taken out of
             ``rgb`` before denoising and ``sun`` is added after
 
         Returns
