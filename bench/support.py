@@ -117,7 +117,7 @@ class BeautyFrame:
             if guides == "aov":
                 normal, albedo, _ = renderer.render_aux(int(seed))
             else:
-                normal, albedo, _, _ = renderer.render_guides(int(seed))
+                normal, albedo, _ = renderer.render_guides(int(seed))
             clean = self._denoiser(rgb, albedo, normal)
         if clean is None:
             raise RuntimeError(f"Open Image Denoise does not run here: {self._denoiser.failure}")

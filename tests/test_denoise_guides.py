@@ -57,8 +57,8 @@ def reference(frame) -> np.ndarray:
 
 
 def test_the_guides_resolve_the_albedo_that_the_aov_pass_aliases(frame):
-    _, converged, _, _ = frame.render_guides(seed=99, spp=CONVERGED_SPP)
-    _, guide, _, _ = frame.render_guides(seed=1, spp=16)
+    _, converged, _ = frame.render_guides(seed=99, spp=CONVERGED_SPP)
+    _, guide, _ = frame.render_guides(seed=1, spp=16)
     _, strata, _ = frame.render_aux(seed=1)
     # the same picture: equal means; but the guides' error is well under the regular strata's
     np.testing.assert_allclose(guide.mean(), strata.mean(), rtol=0.01)
@@ -70,7 +70,7 @@ def test_the_guide_pass_denoises_better_than_the_aov_pass(frame, reference):
     with_guides, with_strata = [], []
     for seed in (1, 2):
         rgb = frame.render_beauty(seed=seed, spp=16)[0][..., :3]
-        normal, albedo, _, _ = frame.render_guides(seed=seed, spp=GUIDE_SPP)
+        normal, albedo, _ = frame.render_guides(seed=seed, spp=GUIDE_SPP)
         with_guides.append(_rmse(denoise(rgb, albedo, normal), reference))
         normal, albedo, _ = frame.render_aux(seed=seed)
         with_strata.append(_rmse(denoise(rgb, albedo, normal), reference))
@@ -92,11 +92,12 @@ def test_the_beauty_with_its_aovs_is_the_beauty_as_rendered_and_at_equal_spp_the
     np.testing.assert_array_equal(same, rgba)
     # with as many samples and one seed, the beauty's own passes are the guide passes (both multijitter):
     # render.frames.passes.denoisable_beauty does not render the sunlight twice
-    guide_normal, guide_albedo, guide_sun, _ = frame.render_guides(seed=3, spp=16)
+    guide_normal, guide_albedo, _ = frame.render_guides(seed=3, spp=16)
+    guide_sun, _ = frame.render_sunlight(seed=3, spp=16)
     np.testing.assert_array_equal(albedo, guide_albedo)
     np.testing.assert_array_equal(normal, guide_normal)
     np.testing.assert_array_equal(frame.render_sunlight(seed=3, spp=16, own=True)[0], guide_sun)
-    _, converged, _, _ = frame.render_guides(seed=99, spp=CONVERGED_SPP)
+    _, converged, _ = frame.render_guides(seed=99, spp=CONVERGED_SPP)
     np.testing.assert_allclose(albedo.mean(axis=(0, 1)), converged.mean(axis=(0, 1)), rtol=0.02)
 
 
@@ -150,7 +151,8 @@ def test_splitting_off_the_sun_and_demodulating_beats_denoising_the_beauty_as_it
     for seed in (1, 2):
         rgba, own_normal, own_albedo, _ = frame.render_beauty_aov(seed=seed, spp=16)
         own_sun, _ = frame.render_sunlight(seed=seed, spp=16, own=True)
-        normal, albedo, sun, _ = frame.render_guides(seed=seed)
+        normal, albedo, _ = frame.render_guides(seed=seed)
+        sun, _ = frame.render_sunlight(seed=seed)
         # as frames are denoised: the beauty's own albedo and normals, the sunlight pass's sun
         split.append(_rmse(denoise(rgba[..., :3], own_albedo, own_normal, own_albedo, own_sun, sun), reference))
         plain.append(_rmse(denoise(rgba[..., :3], albedo, normal), reference))

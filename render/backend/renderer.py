@@ -191,7 +191,7 @@ class Renderer:
       sensor ``camera_aux`` (box filter, regular strata) at ``aov_spp``;
     - sunlight (when denoising, :meth:`render_sunlight`): the sun's direct
       light (``direct`` integrator) with the sensor ``camera_guide`` (box
-      filter, multijitter) at ``GUIDE_SPP``; :meth:`render_guides` adds the
+      filter, multijitter) at ``GUIDE_SPP``; :meth:`render_guides` renders the
       AOVs through it (the bench compares denoising with them);
     - id: the ``aov`` integrator's ``uv``, ``depth`` and ``position`` at 1 spp
       through the pixel centre (``camera_aux`` samples stratified without
@@ -334,21 +334,17 @@ class Renderer:
         """
         return self._aov_pass(self._camera_aux, seed, self.aov_spp if spp is None else spp)
 
-    def render_guides(self, seed: int, spp: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
-        """Guide passes: shading normal and albedo, and the direct sunlight
-        (:meth:`render_sunlight`), from jittered samples (``camera_guide``, multijitter, box filtered like
-        the beauty) at ``spp`` (default :data:`render.backend.scene.GUIDE_SPP`), both with ``seed``.
+    def render_guides(self, seed: int, spp: int | None = None) -> tuple[np.ndarray, np.ndarray, dict]:
+        """Guide passes: shading normal and albedo from jittered samples (``camera_guide``, multijitter, box
+        filtered like the beauty) at ``spp`` (default :data:`render.backend.scene.GUIDE_SPP`); the bench
+        denoises the beauty as it is with them. :meth:`render_sunlight` renders the sun through the same sensor.
 
         Returns
         -------
-        normal, albedo, sun : arrays of float32, shape (H, W, 3)
+        normal, albedo : arrays of float32, shape (H, W, 3)
         timings : dict; seconds of ``update`` and ``aov``
         """
-        spp = GUIDE_SPP if spp is None else int(spp)
-        normal, albedo, timings = self._aov_pass(self._camera_guide, seed, spp)
-        sun, more = self.render_sunlight(seed, spp)
-        timings["aov"] += more["aov"]
-        return normal, albedo, sun, timings
+        return self._aov_pass(self._camera_guide, seed, GUIDE_SPP if spp is None else int(spp))
 
     def render_sunlight(self, seed: int, spp: int | None = None, own: bool = False) -> tuple[np.ndarray, dict]:
         """The sun's direct light at the first hit, with its shadows, at ``spp`` (default ``GUIDE_SPP``).

@@ -48,7 +48,7 @@ its noise is what the picture keeps of the sun's: RMSE of 16 spp denoised over
 with 64 samples, 0.76 / 0.72 with 128. A 64-sample pass costs about 40 % of a
 64-spp beauty (0.66-0.74 s against 1.5-1.9 s): 128 would cost more than the
 samples it saves. (:meth:`render.backend.Renderer.render_guides` renders
-albedo and normals with it too, for the bench; frames take the beauty's own,
+albedo and normals through its sensor, for the bench; frames take the beauty's own,
 which at 1 % more error save a pass of about 0.4 s.)"""
 NEAR_CLIP, FAR_CLIP = 1e-3, 1e3
 """The sensors' clipping distances, metres."""
