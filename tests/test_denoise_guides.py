@@ -154,7 +154,7 @@ def test_splitting_off_the_sun_and_demodulating_beats_denoising_the_beauty_as_it
         normal, albedo, _ = frame.render_guides(seed=seed)
         sun, _ = frame.render_sunlight(seed=seed)
         # as frames are denoised: the beauty's own albedo and normals, the sunlight pass's sun
-        split.append(_rmse(denoise(rgba[..., :3], own_albedo, own_normal, own_albedo, own_sun, sun), reference))
+        split.append(_rmse(denoise(rgba[..., :3], own_albedo, own_normal, True, own_sun, sun), reference))
         plain.append(_rmse(denoise(rgba[..., :3], albedo, normal), reference))
     assert denoise.failure is None
     print(f"RMSE split / as it is: {sum(split) / sum(plain):.3f}")
@@ -171,7 +171,7 @@ def test_demodulating_keeps_what_has_no_albedo_and_a_flat_textured_ground():
     normal = np.zeros_like(rgb)
     normal[:, :24, 1] = 1.0
     sun = np.where(albedo > 0, 0.3, 0.0).astype(np.float32)
-    out = Denoiser()(rgb, albedo, normal, albedo, sun, sun)
+    out = Denoiser()(rgb, albedo, normal, True, sun, sun)
     np.testing.assert_allclose(out[:, :20], 0.4, rtol=0.02)
     np.testing.assert_allclose(out[:, 28:], 0.8, rtol=0.02)
 
@@ -187,7 +187,7 @@ def test_the_suns_light_is_swapped_exactly_and_what_goes_negative_is_kept():
     own_sun[:, 24:] = 0.5  # 0.1 more than the beauty holds
     guide_sun = np.full_like(rgb, 0.25)
     guide_sun[:16] = 0.35
-    out = Denoiser()(rgb, albedo, normal, albedo, own_sun, guide_sun)
+    out = Denoiser()(rgb, albedo, normal, True, own_sun, guide_sun)
     expected = rgb - own_sun + guide_sun
     np.testing.assert_allclose(out[2:-2, 2:22], expected[2:-2, 2:22], atol=0.01)
     np.testing.assert_allclose(out[2:-2, 26:], expected[2:-2, 26:], atol=0.01)

@@ -3,7 +3,7 @@
 ``render.denoise: oidn`` runs OIDN's ``RT`` filter (HDR, high quality,
 ``cleanAux``) on the part of the linear beauty that is not the sun's direct
 light, *demodulated* by its albedo, as frames are denoised
-(:meth:`Denoiser.__call__` with ``sample_albedo``, ``sample_sun`` and ``sun``):
+(:meth:`Denoiser.__call__` with ``demodulate``, ``sample_sun`` and ``sun``):
 
 1. the sun's direct light of the beauty's own samples ``s_b`` (the sunlight
    pass through the beauty's sensor with its seed and spp,
@@ -34,7 +34,7 @@ At 16 spp this makes the RMSE against 1024 spp lower than the raw beauty's at
 with a sunlight guide (the release before) gave 0.80-1.25x at 640x360 on five
 (``bench/render.py --denoise-check``; the numbers are in the README). Where
 nothing is hit (``a = 0``) the ``EPS`` leaves the beauty as it is. Without
-``sample_albedo`` the beauty is denoised as it is, guided by ``albedo`` and
+``demodulate`` the beauty is denoised as it is, guided by ``albedo`` and
 ``normal``; without ``sample_sun`` and ``sun`` the sun stays in it.
 
 OIDN is told its guides are clean (``cleanAux``): they have no sampling noise
@@ -126,19 +126,18 @@ class Denoiser:
         warnings.warn(DenoiseWarning(f"render.denoise: oidn: {reason}; frames are written without denoising"),
                       stacklevel=3)
 
-    def __call__(self, rgb: np.ndarray, albedo: np.ndarray, normal: np.ndarray,
-                 sample_albedo: np.ndarray | None = None, sample_sun: np.ndarray | None = None,
-                 sun: np.ndarray | None = None) -> np.ndarray | None:
+    def __call__(self, rgb: np.ndarray, albedo: np.ndarray, normal: np.ndarray, demodulate: bool = False,
+                 sample_sun: np.ndarray | None = None, sun: np.ndarray | None = None) -> np.ndarray | None:
         """The denoised beauty, or None once the denoiser is missing or has failed.
 
         Parameters
         ----------
         rgb : array, shape (H, W, 3); linear, scene-referred
-        albedo : array, shape (H, W, 3); in [0, 1]; OIDN's guide, or with ``sample_albedo`` what the
-            denoised light is multiplied by (frames give the beauty's own samples' albedo for both)
+        albedo : array, shape (H, W, 3); in [0, 1]; OIDN's guide, or with ``demodulate`` the albedo of
+            ``rgb``'s own samples
         normal : array, shape (H, W, 3); world-space unit normals (0 where nothing is hit)
-        sample_albedo : array, shape (H, W, 3), optional; the albedo of ``rgb``'s own samples:
-            when given, ``rgb`` is demodulated by it, denoised and remodulated by ``albedo``
+        demodulate : bool; divide ``rgb`` by ``albedo`` before denoising (with a flat albedo guide) and
+            multiply it back after
         sample_sun, sun : arrays, shape (H, W, 3), optional; the sun's direct light of ``rgb``'s own
             samples and of a pass with samples of its own: when both are given, ``sample_sun`` is taken out of
             ``rgb`` before denoising and ``sun`` is added after
@@ -166,8 +165,8 @@ class Denoiser:
         color = color - kept
         albedo = np.clip(np.nan_to_num(albedo), 0.0, 1.0)
         normal = _padded(np.clip(np.nan_to_num(normal), -1.0, 1.0), pad)
-        if sample_albedo is not None:
-            color = color / (np.clip(np.nan_to_num(sample_albedo), 0.0, 1.0) + EPS)
+        if demodulate:
+            color = color / (albedo + EPS)
             guide = np.ones_like(normal)
         else:
             guide = _padded(albedo, pad)
@@ -177,7 +176,7 @@ class Denoiser:
         except Exception as error:  # OIDN reports device and filter errors as RuntimeError; be safe
             self._fail(f"the denoiser failed ({type(error).__name__}: {error})")
             return None
-        if sample_albedo is not None:
+        if demodulate:
             out = out * (albedo + EPS)
         out = out + kept
         if split_sun:

@@ -85,8 +85,8 @@ def denoisable_beauty(renderer: Renderer, seed: int, spp: int, guide_spp: int, t
 
 def denoise_beauty(denoiser: Denoiser, inputs: dict) -> np.ndarray | None:
     """The denoised beauty (H, W, 3) from :func:`denoisable_beauty`'s ``inputs``, or None if the denoiser failed."""
-    return denoiser(inputs["beauty"][..., :3], inputs["albedo"], inputs["normal"], inputs["albedo"],
-                    inputs["sample_sun"], inputs["sun"])
+    return denoiser(inputs["beauty"][..., :3], inputs["albedo"], inputs["normal"], demodulate=True,
+                    sample_sun=inputs["sample_sun"], sun=inputs["sun"])
 
 
 def _blurred_beauty(renderer, rig, mesh, blur: MotionBlur, i: int, frame: int, spp: int, timings: dict,
